@@ -24,7 +24,7 @@ reproduce: $(VENV)/.installed
 	$(BIN)/doe reproduce
 
 test: $(VENV)/.installed-test browser
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup
 
 # The prediction profiler's test drives a real headless Chromium (Debian's package): installed here when it is
 # missing and we may (root with apt-get); otherwise that test skips, or fails under CI=true.

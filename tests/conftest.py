@@ -27,6 +27,14 @@ def _spec_store(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("DOE_SPEC_STORE", str(tmp_path_factory.getbasetemp() / "spec-store"))
 
 
+def pytest_collection_modifyitems(config, items):
+    """Under ``pytest -n`` (pytest-xdist, ``--dist loadgroup``), every test that reads the one quick reproduce
+    runs in one worker, so that the session fixture :func:`quick_results` is built once, not once per worker."""
+    for item in items:
+        if "quick_results" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("quick_results"))
+
+
 def pytest_configure(config):
     config.addinivalue_line("markers", "fuzz: the bounded CLI fuzz test (tests/test_cli_fuzz.py); "
                                        "DOE_FUZZ_EXAMPLES=10 explores ten times as many examples")

@@ -322,8 +322,20 @@ def _run_block(block: Block, folder: Path) -> str | None:
     return run_shell_block(block, folder)
 
 
-@pytest.mark.parametrize("block", [pytest.param(block, id=block.id, marks=[pytest.mark.slow] if block.id in SLOW_BLOCKS
-                                                 else []) for block in RUN_BLOCKS])
+def section_group(section: str) -> str:
+    """The xdist group of a section's blocks: the section its first block starts from (followed to the first),
+    so that a chain of sections runs in order in one worker of ``pytest -n`` and never twice."""
+    while section in SECTION_STARTS_FROM:
+        section = SECTION_STARTS_FROM[section]
+    return f"readme:{section}"
+
+
+def _block_marks(block: Block) -> list:
+    return [pytest.mark.xdist_group(section_group(block.section))] + (
+        [pytest.mark.slow] if block.id in SLOW_BLOCKS else [])
+
+
+@pytest.mark.parametrize("block", [pytest.param(block, id=block.id, marks=_block_marks(block)) for block in RUN_BLOCKS])
 def test_readme_block(block, section_folders):
     """The block runs in a fresh folder (after the earlier blocks of its section) and prints what it shows."""
     _state_after(block, section_folders)
@@ -332,6 +344,7 @@ def test_readme_block(block, section_folders):
         pytest.skip(skipped)
 
 
+@pytest.mark.xdist_group(section_group("Writing a new study"))
 def test_new_study_template_writes_its_report(section_folders):
     """The README's study template (run as a script by its block above) writes the files it promises."""
     block = next(b for b in RUN_BLOCKS if b.section == "Writing a new study")

@@ -22,7 +22,7 @@ from ..model.segments import AXES_SOURCES, UNIT_PRESETS, check_axes_source, chec
 
 #: Every study, in the order ``doe reproduce`` runs them.
 STUDY_NAMES = ("paper_tables", "paper_mass", "paper_stiffness", "paper_damping", "factorial",
-               "response_surface", "sensitivity", "seat_cushion", "model_robustness")
+               "response_surface", "sensitivity", "seat_cushion", "robust_seat", "model_robustness")
 DEFAULT_AXES, DEFAULT_UNITS = "published", "paper"
 #: The three model choices every study can run under (``StudyOptions(preset=...)``).
 MODEL_CHOICES = ("paper", "si", "calibrated")
