@@ -1,7 +1,7 @@
 """Robust seat: the cushion that is best across the occupants, against the cushion tuned for the median one.
 
-A 5 x 5 full factorial of cushion stiffness (40-200 kN/m) and damping (200-2000 N s/m, the ranges of the
-``seat_cushion`` study), every cushion evaluated over the same occupants (common random numbers): the body
+A 5 x 10 full factorial of cushion stiffness (40-200 kN/m in steps of 40) and damping (200-2000 N s/m in steps
+of 200; the ranges of the ``seat_cushion`` study), 50 cushions, every cushion evaluated over the same occupants (common random numbers): the body
 masses of 2000 men drawn from the ANSUR II survey moments (``ansur2_male``, seed 1; 200 in the quick study),
 each the reference body M5 brought to that mass by the designs' mass rule, as ``seat_cushion`` builds its
 occupants and as ``doe run --occupants FILE:N`` builds occupants given by body mass. So every preset
@@ -38,7 +38,8 @@ SPECTRUM = "EM6"
 REFERENCE_SUBJECT = "M5"
 SURVEY, OCCUPANTS, OCCUPANTS_QUICK, SEED = "ansur2_male", 2000, 200, 1
 CUSHION = ("seat_k_N_m", "seat_c_N_s_m")
-FACTORS = ("seat_k_N_m=40000,80000,120000,160000,200000", "seat_c_N_s_m=200,650,1100,1550,2000")
+FACTORS = ("seat_k_N_m=40000,80000,120000,160000,200000",
+           "seat_c_N_s_m=" + ",".join(str(c) for c in range(200, 2001, 200)))
 MASS_PERCENTILES = (5, 50, 95)
 ROBUST, NOMINAL = "robust (lowest SEAT p95 over the occupants)", "nominal (lowest SEAT for the median occupant)"
 
@@ -138,6 +139,11 @@ def run(options: StudyOptions = StudyOptions()) -> dict:
              for p in (5, 95)]
     findings.append(("cost of the average-person seat", "the nominal against the robust seat, lightest and "
                      "heaviest riders", f"SEAT {costs[0]} at the 5th and {costs[1]} at the 95th percentile occupant"))
+    softest = runs[CUSHION[0]].min()
+    if (comparison[CUSHION[0]] == softest).all():
+        findings.append(("stiffness", "both seats at the softest cushion of the range",
+                         f"k = {softest:,.0f} N/m: on {SPECTRUM} a softer cushion isolates every occupant better; "
+                         "the range's lower end stands for the design limit (static deflection, not modelled)"))
     report.set_findings(result_findings(findings, preset_label(computed)))
     return write_study(report, options, NAME, computed, design=design.attrs.get("design_spec"),
                        floor_spectrum=SPECTRUM, occupants=occupants.identity)

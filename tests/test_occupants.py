@@ -9,8 +9,11 @@ import pandas as pd
 import pytest
 from conftest import assert_clean_error, run_main
 
+from doe.experiment.apply import apply_seat_factors
 from doe.experiment.occupants import STATISTICS, draw_occupants, occupant_subjects
 from doe.experiment.run import run_design
+from doe.experiment.setup import make_setup
+from doe.response.spectra import named_spectrum
 from doe.response.seat import SEAT_METRIC_COLUMNS
 
 SEATS = pd.DataFrame({"RunOrder": [1, 2, 3], "seat_k_N_m": [20000.0, 40000.0, 80000.0],
@@ -158,3 +161,68 @@ def test_readme_robust_seat_examples_run_as_written(tmp_path, capsys, monkeypatc
     sn_table = [text for language, text in blocks if language == "text"][0]
     assert sn_table.strip() in outputs[-1]
 
+
+
+def _many_seats(n_runs: int) -> pd.DataFrame:
+    return pd.DataFrame({"RunOrder": np.arange(1, n_runs + 1), "seat_k_N_m": np.linspace(20000.0, 90000.0, n_runs),
+                         "seat_c_N_s_m": np.linspace(300.0, 1500.0, n_runs)})
+
+
+def test_the_occupant_stage_runs_in_chunks_and_resumes_to_the_same_bytes(tmp_path, monkeypatch):
+    """Pairs are evaluated chunk by chunk (at most PAIRS_PER_CHUNK a chunk); an interrupted run keeps its
+    finished chunks and resumes to the bytes of an uninterrupted one."""
+    import doe.experiment.occupants as occupants_module
+    from test_run import FailingExecutor
+
+    monkeypatch.setattr(occupants_module, "PAIRS_PER_CHUNK", 2 * 25)  # two runs of 25 occupants a chunk
+    seats, occupants = _many_seats(7), draw_occupants("ansur2_male:25", seed=7)
+    reference = run_design(seats, tmp_path / "reference", floor_psd="EM6", occupants=occupants,
+                           executor="serial", progress=False)
+    assert json.loads((tmp_path / "reference" / "manifest.json").read_text())["execution"]["chunks"] == 4
+    whole = occupants_module.OccupantStage.prepare(occupants, seats, apply_seat_factors(seats),
+                                                   named_spectrum("EM6"), make_setup())
+    expected, _ = whole.evaluate(seats, named_spectrum("EM6"), 0.5, 20.0)  # every pair at once
+    for column in occupants_module.statistic_columns():
+        assert reference[column].to_numpy() == pytest.approx(expected[column].to_numpy(), rel=1e-12), column
+    out = tmp_path / "interrupted"
+    with pytest.raises(RuntimeError, match="worker lost"):
+        run_design(seats, out, floor_psd="EM6", occupants=occupants, executor=FailingExecutor(2), progress=False)
+    assert len(list((out / "chunks").glob("chunk-*.npz"))) == 2 and not (out / "occupants.csv").exists()
+    run_design(seats, out, floor_psd="EM6", occupants=occupants, executor="serial", progress=False)
+    assert json.loads((out / "manifest.json").read_text())["execution"]["chunks_resumed"] == 2
+    for name in ("runs.csv", "occupants.csv"):
+        assert (out / name).read_bytes() == (tmp_path / "reference" / name).read_bytes(), name
+
+
+def test_the_occupant_stage_on_a_dask_cluster_equals_the_serial_run(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    seats, occupants = _many_seats(5), draw_occupants("ansur2_male:40", seed=3)
+    serial = run_design(seats, tmp_path / "serial", floor_psd="EM6", occupants=occupants, executor="serial",
+                        progress=False, chunk_size=2)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+        on_dask = run_design(seats, tmp_path / "dask", floor_psd="EM6", occupants=occupants, progress=False,
+                             chunk_size=2, executor=client.get_executor())
+    pd.testing.assert_frame_equal(on_dask, serial, check_exact=True)
+    assert (tmp_path / "dask" / "occupants.csv").read_bytes() == (tmp_path / "serial" / "occupants.csv").read_bytes()
+    assert json.loads((tmp_path / "dask" / "manifest.json").read_text())["execution"]["chunks"] == 3
+
+
+def test_robust_seat_study_equals_doe_run_with_those_occupants(tmp_path, capsys, monkeypatch):
+    """The study's per-cushion statistics are those of `doe run --occupants FILE:N` on its design with its
+    occupants' body masses, under its setup (si units, reference subject M5)."""
+    from doe.studies import robust_seat
+    from doe.studykit.study import StudyOptions
+
+    design, occupants, runs, table = robust_seat.evaluate(StudyOptions(quick=True))
+    assert occupants.n == robust_seat.OCCUPANTS_QUICK and len(table) == len(design) * occupants.n
+    people = tmp_path / "people.csv"
+    occupants.people[["body_mass"]].to_csv(people, index=False, float_format="%.17g")
+    sheet = tmp_path / "design.csv"
+    design.to_csv(sheet, index=False)
+    result = run_main(capsys, monkeypatch, "run", sheet, "--floor-psd", "EM6", "--units", "si", "--subject", "M5",
+                      "--occupants", f"{people}:{occupants.n}", "--out", tmp_path / "run", "--no-progress")
+    assert result.returncode == 0, result.stderr
+    command = pd.read_csv(tmp_path / "run" / "runs.csv")
+    for column in (c for c in runs.columns if c.startswith("seat_value_")):
+        assert command[column].to_numpy() == pytest.approx(runs[column].to_numpy(), rel=1e-12), column

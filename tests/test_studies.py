@@ -151,13 +151,19 @@ def test_study_cli(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["factorial", "paper_mass"])
-def test_a_rerun_writes_the_same_bytes(tmp_path, name):
-    options = StudyOptions(out_root=tmp_path, quick=True)
-    first = {k: p.read_bytes() for k, p in run_study(name, options).items()}
-    second = {k: p.read_bytes() for k, p in run_study(name, options).items()}
+def test_a_rerun_writes_the_same_bytes(tmp_path, name, quick_results):
+    """The study run again over a copy of the session's quick reproduce (the first run) writes its bytes."""
+    import shutil
+    from dataclasses import replace
+
+    first = quick_results.written[name]
+    shutil.copytree(first["report"].parent, tmp_path / first["report"].parent.name)
+    options = replace(StudyOptions(out_root=tmp_path, quick=True), results_index=True)  # as reproduce ran it
+    second = run_study(name, options)
     assert first.keys() == second.keys()
     for key in first:
-        assert first[key] == second[key], key
+        assert second[key] == tmp_path / first[key].relative_to(quick_results.root), key
+        assert first[key].read_bytes() == second[key].read_bytes(), key
 
 
 def test_seat_cushion_outputs(written):

@@ -28,8 +28,9 @@ numpy's default) and ``M_sn``, Taguchi's smaller-the-better S/N
 The per-occupant table (:data:`OCCUPANTS_TABLE`): ``RunOrder``, ``occupant``
 (1..N), the occupant's body mass and dimensions, and every seat metric.
 
-Not yet: resuming an interrupted occupant evaluation and running it on Dask
-(the occupant stage runs in this process after the run's own chunks).
+The pairs are evaluated in the run's chunks (:func:`doe.experiment.run.run_design`), at most
+:data:`PAIRS_PER_CHUNK` (run, occupant) pairs a chunk: on the run's executor (processes or a Dask
+cluster) and resumable like every run (the chunks hold the pair metrics; the occupants are in the run key).
 """
 
 from __future__ import annotations
@@ -54,6 +55,10 @@ OCCUPANTS_TABLE = "occupants"
 #: Bytes held per (run, occupant) pair: the table's columns, the paired body (3 x 4 floats) and seat (6
 #: floats), and the metrics, with a factor of 2 for the copies pandas makes (an estimate, for refusing N).
 BYTES_PER_PAIR_COLUMN = 16
+#: (run, occupant) pairs in one chunk of ``doe run --occupants`` at most (:meth:`OccupantStage.runs_per_chunk`).
+PAIRS_PER_CHUNK = 2 ** 18
+#: Prefix of the pair metrics in a run's chunk files (``occupants__seat_value``, ...).
+PAIR_PREFIX = "occupants__"
 #: Age of a drawn occupant in the subjects table the bodies are built from: the model does not use age (only
 #: the reference-subject choice does, and an occupant is its own subject); not written to any output.
 _UNUSED_AGE_YEARS = 30.0
@@ -225,18 +230,27 @@ class OccupantStage:
                                 "chain")
         return cls(occupants, bodies, seats)
 
-    def evaluate(self, frame: pd.DataFrame, spectrum, fmin_hz: float, fmax_hz: float, backend: str = "auto"):
-        """(frame with the per-run statistics, per-occupant table), rows of both in the order of ``frame``."""
-        from ..response.seat import seat_metrics
+    def runs_per_chunk(self, chunk_size: int) -> int:
+        """Runs per chunk of a run with these occupants: at most :data:`PAIRS_PER_CHUNK` (run, occupant)
+        pairs a chunk, so that a chunk's memory does not grow with N (and an interrupted run resumes from its
+        finished chunks)."""
+        return max(1, min(int(chunk_size), PAIRS_PER_CHUNK // self.occupants.n))
 
+    def evaluate(self, frame: pd.DataFrame, spectrum, fmin_hz: float, fmax_hz: float, backend: str = "auto"):
+        """(frame with the per-run statistics, per-occupant table), rows of both in the order of ``frame``:
+        the seats of every row of ``frame`` over every occupant at once (``doe run`` evaluates them chunk by
+        chunk, :func:`occupant_seat_metrics`, and summarises them with :meth:`summarise`)."""
+        return self.summarise(frame, occupant_seat_metrics(self.bodies, self.seats, spectrum, fmin_hz, fmax_hz,
+                                                           backend))
+
+    def summarise(self, frame: pd.DataFrame, values: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
+        """The per-run statistics (module docstring) and the per-occupant table of the pair metrics
+        ``values`` (:func:`occupant_seat_metrics` of the seats of ``frame``'s rows, in its order)."""
         n_runs, n = len(frame), self.occupants.n
-        body_index = np.tile(np.arange(n), n_runs)
         run_index = np.repeat(np.arange(n_runs), n)
-        values = seat_metrics(self.bodies.take(body_index), self.seats.take(run_index), spectrum, fmin_hz, fmax_hz,
-                              backend)
         frame = frame.copy()
         for metric in SEAT_METRIC_COLUMNS:
-            y = values[metric].reshape(n_runs, n)
+            y = np.asarray(values[metric]).reshape(n_runs, n)
             frame[f"{metric}_mean"] = y.mean(axis=1)
             frame[f"{metric}_sd"] = y.std(axis=1, ddof=1) if n > 1 else np.nan
             frame[f"{metric}_p05"], frame[f"{metric}_p95"] = np.percentile(y, [5.0, 95.0], axis=1)
@@ -246,7 +260,7 @@ class OccupantStage:
                               else run_index + 1)}
         for column in people.columns:
             table[column] = np.tile(people[column].to_numpy(), n_runs)
-        table.update(values)
+        table.update({metric: np.asarray(values[metric]) for metric in SEAT_METRIC_COLUMNS})
         return frame, pd.DataFrame(table)
 
     def write(self, folder, table: pd.DataFrame, results_format: str = "auto") -> None:
@@ -258,6 +272,17 @@ class OccupantStage:
         name = f"{OCCUPANTS_TABLE}.{'parquet' if parquet else 'csv'}"
         folder.write_table(name, table)
         folder.manifest["occupants"] = dict(self.occupants.identity, file=name)
+
+
+def occupant_seat_metrics(occupant_bodies, seats, spectrum, fmin_hz: float, fmax_hz: float,
+                          backend: str = "auto") -> dict[str, np.ndarray]:
+    """Seat metrics (:func:`doe.response.seat.seat_metrics`) of every seat of ``seats`` with every occupant
+    body of ``occupant_bodies``, seat-major: entry ``i * N + j`` is seat ``i`` with occupant ``j``."""
+    from ..response.seat import seat_metrics
+
+    n_seats, n = seats.n_seats, occupant_bodies.n_bodies
+    return seat_metrics(occupant_bodies.take(np.tile(np.arange(n), n_seats)),
+                        seats.take(np.repeat(np.arange(n_seats), n)), spectrum, fmin_hz, fmax_hz, backend)
 
 
 def check_no_clash(sheet: pd.DataFrame) -> None:

@@ -52,7 +52,7 @@ from .apply import apply_seat_factors
 from .factors import SEAT_FACTORS
 from .setup import SETUP_FIELDS, Setup, as_setup
 from .specstore import find_spec
-from .occupants import OccupantStage
+from .occupants import PAIR_PREFIX, OccupantStage
 from ..model.body import BodyModel
 from ..io import OutputFolder, check_output_folder, check_parquet, file_sha256, prefer_parquet
 from ..limits import CHUNK_SIZE, WORKERS
@@ -143,9 +143,11 @@ def _matching_spec(path: Path, data: bytes):
     return None
 
 
-def _chunk_metrics(bodies, options: dict, seat=None, spectrum=None) -> dict:
+def _chunk_metrics(bodies, options: dict, seat=None, spectrum=None, occupant_bodies=None) -> dict:
     """Metrics of one chunk of bodies (runs in a worker): :func:`doe.response.metrics.model_metrics`, one
-    block; with a floor spectrum also the seat's (:func:`doe.response.seat.seat_metrics`)."""
+    block; with a floor spectrum also the seat's (:func:`doe.response.seat.seat_metrics`); with occupants,
+    the chunk's seats with every occupant too (:func:`doe.experiment.occupants.occupant_seat_metrics`, named
+    with :data:`doe.experiment.occupants.PAIR_PREFIX`)."""
     from ..response.metrics import model_metrics
 
     values = model_metrics(bodies, chunk_size=max(1, bodies.n_bodies), **options)
@@ -154,6 +156,12 @@ def _chunk_metrics(bodies, options: dict, seat=None, spectrum=None) -> dict:
 
         values.update(seat_metrics(bodies, seat, spectrum, options["fmin_hz"], options["fmax_hz"],
                                    options["backend"]))
+    if occupant_bodies is not None:
+        from .occupants import PAIR_PREFIX, occupant_seat_metrics
+
+        pairs = occupant_seat_metrics(occupant_bodies, seat, spectrum, options["fmin_hz"], options["fmax_hz"],
+                                      options["backend"])
+        values.update({PAIR_PREFIX + name: array for name, array in pairs.items()})
     return values
 
 
@@ -314,7 +322,8 @@ def run_design(worksheet, out=None, *, setup: Setup | None = None, execution: Ex
         seats = SeatModel.from_values(seat_k_N_m=np.full(len(sheet), np.inf))
     applied = time.perf_counter()
     metric_options = setup.metric_options
-    chunk_size = execution.chunk_size
+    # With occupants a chunk holds at most PAIRS_PER_CHUNK (run, occupant) pairs: its size is in the run key.
+    chunk_size = execution.chunk_size if stage is None else stage.runs_per_chunk(execution.chunk_size)
     options = {"setup": setup.record(), "chunk_size": chunk_size, "doe_version": __version__}
     if spectrum is not None:
         options["floor_psd"] = spectrum.identity
@@ -327,21 +336,23 @@ def run_design(worksheet, out=None, *, setup: Setup | None = None, execution: Ex
     chunk_folder = folder.claim(CHUNKS_DIR) if folder is not None else chunks
     record = dict(chunk_record or {}, **({"output_owner": folder.owner} if folder is not None else {}))
     store = None if chunk_folder is None else ChunkStore(chunk_folder, key, len(bounds), restart, record=record)
+    stored = columns + (() if stage is None else tuple(PAIR_PREFIX + name for name in SEAT_METRIC_COLUMNS))
     results = [store.load(i, stop - start) if store else None for i, (start, stop) in enumerate(bounds)]
-    results = [None if r is None or any(name not in r for name in columns) else r for r in results]
+    results = [None if r is None or any(name not in r for name in stored) else r for r in results]
     pending = [i for i, r in enumerate(results) if r is None]
     resumed = len(bounds) - len(pending)
     pool, owned, executor_name = _resolve_executor(execution.executor, len(pending), execution.workers)
 
     def finish(index, values):
-        results[index] = {name: np.asarray(values[name]) for name in columns}
+        results[index] = {name: np.asarray(values[name]) for name in stored}
         if store:
             store.save(index, results[index], len(results[index][columns[0]]))
 
     def arrays(index):
         start, stop = bounds[index]
         return (bodies.take(slice(start, stop)), metric_options,
-                None if spectrum is None else seats.take(slice(start, stop)), spectrum)
+                None if spectrum is None else seats.take(slice(start, stop)), spectrum,
+                None if stage is None else stage.bodies)
 
     if owned:
         phase(f"starting {executor_name.removeprefix('processes(').rstrip(')')} worker processes")
@@ -381,7 +392,8 @@ def run_design(worksheet, out=None, *, setup: Setup | None = None, execution: Ex
     for name in columns:
         frame[name] = np.concatenate([r[name] for r in results])
     if stage is not None:
-        frame, occupant_table = stage.evaluate(frame, spectrum, setup.fmin_hz, setup.fmax_hz, setup.backend)
+        frame, occupant_table = stage.summarise(frame, {name: np.concatenate([r[PAIR_PREFIX + name] for r in results])
+                                                        for name in SEAT_METRIC_COLUMNS})
     if folder is not None:
         with folder:
             if stage is not None:
