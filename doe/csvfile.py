@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .csvtext import restore_formulas
 from .errors import DoeInputError
 from .inputs import check_input_file, read_input_bytes
 from .limits import INPUT_TABLE_BYTES
@@ -64,7 +65,7 @@ def read_csv_checked(source, name: str, what: str = "CSV", comment_lines: str | 
         raise DoeInputError(f"{name}: not a readable {what} (malformed CSV: {reason})") from None
     if frame.isna().to_numpy().any():  # pandas pads a short row with NaN: tell it from an empty cell
         _refuse_ragged(text, len(header), name, what)
-    return frame
+    return restore_formulas(frame)  # a text cell doe wrote as '=... (against CSV injection) reads back as =...
 
 
 def read_parquet_checked(path, name: str, what: str = "table") -> pd.DataFrame:

@@ -61,9 +61,32 @@ def _formula_like(value) -> bool:
     return isinstance(value, str) and value[:1] in FORMULA_STARTS and not _NUMBER_TEXT.fullmatch(value)
 
 
+def _escaped(value) -> bool:
+    """A text the guard wrote: ``'`` before a formula-like text (or before such an escaped text)."""
+    return isinstance(value, str) and value[:1] == "'" and (_formula_like(value[1:]) or _escaped(value[1:]))
+
+
+def restore_formulas(frame: pd.DataFrame) -> pd.DataFrame:
+    """The inverse of :func:`neutralize_formulas`: each text cell ``'`` + formula-like text loses its ``'``,
+    so that a table doe wrote reads back to the values it held (``=1+2``, not ``'=1+2``). A text that began
+    with ``'`` before a formula-like text was written with one more ``'``, so it reads back whole too. A frame
+    without such a cell is returned itself (no copy)."""
+    out = frame
+    for position in range(frame.shape[1]):
+        column = frame.iloc[:, position]
+        if not (column.dtype == object or isinstance(column.dtype, pd.StringDtype)):
+            continue
+        escaped = {value for value in pd.unique(column.to_numpy(dtype=object)) if _escaped(value)}
+        if escaped:
+            out = frame.copy() if out is frame else out
+            out.isetitem(position, column.where(~column.isin(escaped), column.str[1:]))
+    return out
+
+
 def neutralize_formulas(frame: pd.DataFrame) -> pd.DataFrame:
     """``frame`` with each text cell that begins with ``=``, ``+``, ``-``, ``@``, a tab or a carriage return
-    prefixed by ``'`` (OWASP's rule against CSV injection), so that a spreadsheet shows it as text.
+    prefixed by ``'`` (OWASP's rule against CSV injection), so that a spreadsheet shows it as text; so is a
+    text that is already ``'`` before such a text, so that :func:`restore_formulas` reads every value back.
 
     Only text: numbers (a negative number, a number written as text such as ``-1``) are left as they
     are, and a frame without such a cell is returned itself (no copy). Parquet files keep the text intact.
@@ -73,7 +96,7 @@ def neutralize_formulas(frame: pd.DataFrame) -> pd.DataFrame:
         column = frame.iloc[:, position]
         if not (column.dtype == object or isinstance(column.dtype, (pd.CategoricalDtype, pd.StringDtype))):
             continue
-        risky = {value for value in pd.unique(column.to_numpy(dtype=object)) if _formula_like(value)}
+        risky = {value for value in pd.unique(column.to_numpy(dtype=object)) if _formula_like(value) or _escaped(value)}
         if risky:
             out = frame.copy() if out is frame else out
             values = column.astype(object)

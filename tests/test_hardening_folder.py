@@ -22,6 +22,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -487,6 +488,20 @@ def test_text_cells_a_spreadsheet_would_run_are_prefixed_in_csv_and_kept_in_parq
     if doe.io.parquet_available():
         doe.io.write_parquet(tmp_path / "t.parquet", frame)
         assert pd.read_parquet(tmp_path / "t.parquet")["level"].tolist() == frame["level"].tolist()
+
+
+def test_a_table_doe_wrote_reads_back_to_the_values_it_held(tmp_path):
+    """The guard's ``'`` is taken off again where doe reads a CSV (the design, runs and table readers all go
+    through read_csv_checked), and a text that began with ``'`` before a formula keeps it."""
+    from doe.csvfile import read_csv_checked
+
+    levels = ["=1+2", "+SUM(A1)", "'=quoted", "''@twice", "plain", "'plain", "-1"]
+    frame = pd.DataFrame({"level": levels, "x": np.arange(7.0)})
+    path = doe.io.write_csv(tmp_path / "t.csv", frame)
+    written = pd.read_csv(path, dtype={"level": str}, keep_default_na=False)["level"].tolist()
+    assert written == ["'=1+2", "'+SUM(A1)", "''=quoted", "'" + "''@twice", "plain", "'plain", "-1"]
+    back = read_csv_checked(path, str(path), dtype={"level": str}, keep_default_na=False)
+    assert back["level"].tolist() == levels and back["x"].tolist() == frame["x"].tolist()
 
 
 # ----------------------------------------------------------------------------- the README's examples, SECURITY.md
