@@ -95,6 +95,24 @@ def seat_by_mass_figure(table: pd.DataFrame, comparison: pd.DataFrame):
     return figure
 
 
+def seat_p95_map_figure(runs: pd.DataFrame, comparison: pd.DataFrame):
+    """SEAT p95 over the occupants at every cushion of the grid (stiffness x damping), both seats marked."""
+    from matplotlib.figure import Figure
+
+    grid = runs.pivot_table(index=CUSHION[1], columns=CUSHION[0], values="seat_value_p95")
+    figure = Figure(figsize=(6.4, 4.4), layout="constrained")
+    ax = figure.subplots()
+    mesh = ax.pcolormesh(grid.columns / 1000.0, grid.index, grid.to_numpy(), shading="nearest", cmap="viridis")
+    figure.colorbar(mesh, ax=ax, label="SEAT p95 over the occupants")
+    for (_, row), marker in zip(comparison.iterrows(), ("o", "s")):
+        ax.scatter(row[CUSHION[0]] / 1000.0, row[CUSHION[1]], marker=marker, s=70, facecolors="none",
+                   edgecolors="white", linewidths=1.5, label=row["seat"].split(" (")[0])
+    ax.set_xlabel("cushion stiffness, kN/m")
+    ax.set_ylabel("cushion damping, N s/m")
+    ax.legend(fontsize=8, loc="upper right")
+    return figure
+
+
 def evaluate(options: StudyOptions):
     """(design, occupants, per-run statistics, per-occupant table) under the study's setup."""
     computed = model_options(options)
@@ -125,6 +143,9 @@ def run(options: StudyOptions = StudyOptions()) -> dict:
                      "percentile occupant (by body mass) and over the occupants", max_pdf_rows=None)
     report.add_figure(seat_by_mass_figure(table, comparison), "SEAT value against occupant body mass, both seats",
                       name="figure-seat-value-by-mass")
+    report.add_figure(seat_p95_map_figure(runs, comparison), f"SEAT p95 over the occupants at every cushion of the "
+                      f"design ({SPECTRUM}), the robust (circle) and the nominal (square) seat",
+                      name="figure-seat-value-p95-by-cushion")
     statistics = [c for c in runs.columns if c.startswith("seat_value_")]
     report.add_table("runs", runs[["RunOrder", *CUSHION, *statistics]], "Every cushion: SEAT statistics over "
                      "the occupants")
