@@ -151,19 +151,18 @@ def test_study_cli(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["factorial", "paper_mass"])
-def test_a_rerun_writes_the_same_bytes(tmp_path, name, quick_results):
-    """The study run again over a copy of the session's quick reproduce (the first run) writes its bytes."""
-    import shutil
+def test_a_rerun_writes_the_same_bytes(name, quick_results):
+    """The study run again over the session's quick reproduce (its first run, in the same folder, as a user
+    reruns it) writes the same bytes, file by file."""
     from dataclasses import replace
 
-    first = quick_results.written[name]
-    shutil.copytree(first["report"].parent, tmp_path / first["report"].parent.name)
-    options = replace(StudyOptions(out_root=tmp_path, quick=True), results_index=True)  # as reproduce ran it
+    first = {key: path.read_bytes() for key, path in quick_results.written[name].items()}
+    options = replace(StudyOptions(out_root=quick_results.root, quick=True), results_index=True)  # as reproduce
     second = run_study(name, options)
     assert first.keys() == second.keys()
     for key in first:
-        assert second[key] == tmp_path / first[key].relative_to(quick_results.root), key
-        assert first[key].read_bytes() == second[key].read_bytes(), key
+        assert second[key] == quick_results.written[name][key], key
+        assert first[key] == second[key].read_bytes(), key
 
 
 def test_seat_cushion_outputs(written):
