@@ -201,6 +201,9 @@ SEED = Bound(0, 2 ** 32 - 1, "", "a seed is a 32-bit unsigned integer, what ever
              integer=True)
 RESAMPLES = Bound(2, 100_000, "resamples", "bootstrap resamples of the confidence intervals", integer=True)
 MORRIS_LEVELS = Bound(2, 100, "levels", "grid levels of the Morris design (even)", integer=True)
+#: A significance level (``--alpha``, ``--reduce``, ``--alpha-enter``, ``--alpha-remove``; ``alpha=`` in Python).
+SIGNIFICANCE = Bound(1e-10, 0.999, "1", "a significance level; below 1e-10 a confidence limit leaves the "
+                     "floating-point range (1 - alpha/2 rounds to 1)")
 
 
 # ----------------------------------------------------------------------------- input files (doe.inputs)
@@ -241,7 +244,7 @@ def bounds_table():
     for name, bound in (("--fmin, --fmax, --band", FREQUENCY_HZ), ("doe frf --points", FRF_POINTS),
                         ("doe population --n", POPULATION_N), ("doe sensitivity model runs", MODEL_RUNS),
                         ("--chunk-size", CHUNK_SIZE), ("--workers", WORKERS), ("--seed", SEED),
-                        ("--resamples", RESAMPLES), ("--levels", MORRIS_LEVELS)):
+                        ("--resamples", RESAMPLES), ("--levels", MORRIS_LEVELS), ("--alpha", SIGNIFICANCE)):
         rows.append(("option", name, f"{_number(bound.low)} to {_number(bound.high)}", bound.unit, bound.reason))
     return pd.DataFrame(rows, columns=["input", "name", "bound", "unit", "why"])
 

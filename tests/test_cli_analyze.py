@@ -123,3 +123,16 @@ def test_few_runs_and_malformed_csv(tmp_path, capsys):
                      "--out", tmp_path / "out")
     assert_clean_error(result, "malformed CSV", "ragged.csv")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("option, value", [("--alpha", "1e-300"), ("--alpha", "1"), ("--reduce", "0"),
+                                           ("--alpha-enter", "nan")])
+def test_a_significance_level_outside_its_bound_is_one_line(tmp_path, option, value):
+    """--alpha 1e-300 made 1 - alpha/2 round to 1: infinite confidence limits and a JSON error after the
+    analysis; every significance level is now checked against doe.limits.SIGNIFICANCE first."""
+    runs = tmp_path / "runs.csv"
+    pd.DataFrame({"a": [1.0, 2.0, 3.0, 4.0, 5.0], "y": [1.0, 2.2, 2.9, 4.1, 5.2]}).to_csv(runs, index=False)
+    result = run_cli("analyze", runs, "--response", "y", "--factors", "a", "--model", "linear", option, value,
+                     "--out", tmp_path / "out")
+    assert_clean_error(result, option, value)
+    assert not (tmp_path / "out").exists()

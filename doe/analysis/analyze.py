@@ -8,6 +8,7 @@ from typing import Mapping, Sequence
 import pandas as pd
 
 from ..errors import DoeInputError
+from ..limits import SIGNIFICANCE
 from .aliases import alias_chains, is_fractional
 from .anova import anova_table, coefficient_table, model_summary
 from .boxcox import BoxCoxResult, choose_lambda
@@ -181,8 +182,7 @@ class Analysis:
 def summarize(fit: FittedModel, *, model: str = "", alpha: float = 0.05, elimination: pd.DataFrame | None = None,
               boxcox: BoxCoxResult | None = None, coding: Mapping[str, str] | None = None) -> Analysis:
     """All tables of an already fitted model (``model`` describes it; ``alpha`` as for :func:`analyze`)."""
-    if not 0.0 < alpha < 1.0:
-        raise DoeInputError(f"alpha must be between 0 and 1, not {alpha:g}")
+    alpha = SIGNIFICANCE.check(alpha, "alpha")
     coefficients = coefficient_table(fit)
     two_level = coefficients["Effect"].dropna()
     lenth = lenth_pse(two_level, alpha) if fit.df_error == 0 and len(two_level) >= 2 else None

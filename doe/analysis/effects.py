@@ -23,6 +23,7 @@ import pandas as pd
 from scipy import stats
 
 from ..errors import DoeInputError
+from ..limits import SIGNIFICANCE
 from .anova import coefficient_table, term_tests
 from .model import FittedModel
 
@@ -61,8 +62,7 @@ def lenth_pse(effects, alpha: float = 0.05) -> LenthResult:
     values = np.abs(np.asarray(effects, dtype=float))
     if values.size < 2 or not np.isfinite(values).all():
         raise DoeInputError("Lenth's PSE needs at least two finite effects")
-    if not 0.0 < alpha < 1.0:
-        raise DoeInputError(f"alpha must be between 0 and 1, not {alpha:g}")
+    alpha = SIGNIFICANCE.check(alpha, "alpha")
     s0 = 1.5 * np.median(values)
     trimmed = values[values < 2.5 * s0]
     pse = 1.5 * np.median(trimmed) if trimmed.size else s0

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DoeInputError
+from ..limits import SIGNIFICANCE
 from .model import FittedModel
 
 INTERVALS = ("both", "confidence", "prediction")
@@ -45,8 +46,7 @@ def prediction_table(fit: FittedModel, frame: pd.DataFrame, interval: str = "bot
     """
     if interval not in INTERVALS:
         raise DoeInputError(f"interval {interval!r}: choose one of {', '.join(INTERVALS)}")
-    if not 0.0 < alpha < 1.0:
-        raise DoeInputError(f"alpha must be between 0 and 1, not {alpha:g}")
+    alpha = SIGNIFICANCE.check(alpha, "alpha")
     exog = fit.design_matrix(frame)
     fitted = exog @ np.asarray(fit.results.params, dtype=float)
     if fit.df_error > 0:

@@ -29,6 +29,7 @@ from ..analysis.session import session_text
 from ..analysis.stepwise import DEFAULT_ALPHA, DIRECTIONS
 from ..analysis.terms import MODEL_KEYWORDS
 from ..errors import DoeInputError
+from ..limits import SIGNIFICANCE
 from ..io import OutputFolder, file_sha256
 from ..provenance import base_manifest
 from . import analyze_robust
@@ -131,6 +132,9 @@ def _holds(texts) -> dict[str, str]:
 
 
 def run(args) -> int:
+    for option in ("alpha", "reduce", "alpha_enter", "alpha_remove"):  # before anything is read or written
+        if getattr(args, option) is not None:
+            SIGNIFICANCE.check(getattr(args, option), "--" + option.replace("_", "-"))
     folder = None if args.out is None else OutputFolder(args.out, "doe analyze", force=args.force)
     data = read_experiments(args.data)
     context = run_context(args.data)
