@@ -256,6 +256,34 @@ def test_peaks_equal_the_dense_search_over_the_factor_bounds():
         np.testing.assert_allclose(metrics[value], dense[value], rtol=1e-4, err_msg=value)  # the dense step
 
 
+@pytest.mark.skipif(not numba_available(), reason="numba not installed")
+@pytest.mark.parametrize("band", [(0.5, 20.0), (1.0, 80.0), (0.1, 5.0)])
+def test_compiled_peak_search_equals_the_numpy_search(band):
+    # doe.response._numba_peaks is metrics._peaks (the numpy reference) compiled per design: given the same
+    # modes, grid scan and compiled jets, every peak, frequency and flag is the same number. 2000 bodies of a
+    # paper subject's elements scaled by 0.1-10 (doe.limits) and the paper's subjects, seeded.
+    from doe.response import metrics
+
+    paper = body_models()
+    rng = np.random.default_rng(24)
+    subject = rng.integers(0, paper.n_bodies, 2000)
+    scale = np.exp(rng.uniform(np.log(0.1), np.log(10.0), (3, 2000, paper.n_masses)))
+    system = metrics.ChainSystem(*(np.concatenate([getattr(paper, name), getattr(paper, name)[subject] * s])
+                                   for name, s in zip(("mass_kg", "stiffness_N_m", "damping_N_s_m"), scale)),
+                                 "numba")
+    omega_grid = 2.0 * np.pi * np.geomspace(*band, metrics.check_grid_points(None, *band))
+    frequency, ratio = system.modes(parallel=True)
+    sq_grid = np.empty((3, system.n, omega_grid.size))
+    system.fill_squared_magnitudes(omega_grid, sq_grid, parallel=True)
+    reference = metrics._peaks(system, frequency, ratio, omega_grid, sq_grid, parallel=True)
+    compiled = metrics._compiled_peaks(system, frequency, ratio, omega_grid, sq_grid, parallel=True)
+    assert sum(flag.sum() for _, _, flag in reference) > 0  # some edge peaks among them
+    for (peak, omega, flag), (peak_c, omega_c, flag_c) in zip(reference, compiled):
+        np.testing.assert_array_equal(peak_c, peak)
+        np.testing.assert_array_equal(omega_c, omega)
+        np.testing.assert_array_equal(flag_c, flag)
+
+
 #: A body inside the factor bounds of doe.limits (a paper subject's elements scaled within 0.1-10) whose AM
 #: resonance (1.25-1.33 Hz) lies between a nearly critically damped mode (0.1 Hz, zeta 0.9994) and a
 #: heavier oscillation (3.9 Hz, zeta 0.34): as K4 grows by 10 %, the pole nearest j 2 pi resonance_hz

@@ -62,6 +62,13 @@ def _numba():
     return _numba_kernels
 
 
+@lru_cache(maxsize=1)
+def _numba_peaks():
+    """The compiled peak search of :mod:`doe.response.metrics` (only once :func:`_numba` imports)."""
+    from . import _numba_peaks
+    return _numba_peaks
+
+
 def numba_available() -> bool:
     return _numba() is not None
 

@@ -26,7 +26,8 @@ import os
 from pathlib import Path
 
 #: Every file whose content the compiled kernels depend on (in this folder).
-KERNEL_FILES = ("_recursion.py", "_lumped.py", "_numba_kernels.py", "_numba_lumped.py", "_kernel_cache.py")
+KERNEL_FILES = ("_recursion.py", "_lumped.py", "_numba_kernels.py", "_numba_lumped.py", "_numba_peaks.py",
+                "_kernel_cache.py")
 STAMP_NAME = "kernels.stamp"
 
 

@@ -452,17 +452,34 @@ def whole_body_mode(natural_freq_hz, damping_ratio, resonance_hz):
     return np.where(np.isfinite(distance.min(axis=1)), column, -1)
 
 
+def _peaks(system, natural_freq_hz, damping_ratio, omega_grid, sq_grid, parallel):
+    """Per response (STHT, AM, DPMI), :func:`_refine_peaks`' (peak |H|, w of peak, at_edge) of every design,
+    with the seeds of its modes; ``sq_grid`` (3, n, n_grid) holds the grid scan."""
+    seeds = _mode_seeds(natural_freq_hz, damping_ratio, omega_grid)
+    brackets = _seed_brackets(system, seeds, parallel)
+    return [_refine_peaks(system, omega_grid, sq_grid[which], which, parallel, seeds, brackets[which])
+            for which in range(3)]
+
+
+def _compiled_peaks(system, natural_freq_hz, damping_ratio, omega_grid, sq_grid, parallel):
+    """:func:`_peaks` of a :class:`ChainSystem` of the numba backend, compiled: one pass per design
+    (:mod:`doe.response._numba_peaks`), free of numpy's passes over the candidates; the same numbers."""
+    peak_sq, peak_omega, at_edge = _chain._numba_peaks().chain_peaks(
+        system.mass_kg, system.stiffness_N_m, system.damping_N_s_m, natural_freq_hz, damping_ratio, omega_grid,
+        sq_grid, SEED_DAMPING_RATIO, _SEED_SCAN_POINTS, _KEEP_FRACTION, _REL_TOL, _MAX_ITER, parallel)
+    return [(np.sqrt(peak_sq[which]), peak_omega[which], at_edge[which]) for which in range(3)]
+
+
 def _metrics_of_chunk(system, omega_grid, band_hz, sq_grid, parallel, labels=None, offset=0):
     """Metrics of one block of designs; ``sq_grid`` (3, n, n_grid) is scratch space for the grid scan."""
     natural_freq_hz, damping_ratio = system.modes(parallel)
     _refuse_undamped(natural_freq_hz, damping_ratio, band_hz, labels, offset)
-    seeds = _mode_seeds(natural_freq_hz, damping_ratio, omega_grid)
-    brackets = _seed_brackets(system, seeds, parallel)
     system.fill_squared_magnitudes(omega_grid, sq_grid, parallel)
+    compiled = isinstance(system, ChainSystem) and system.backend == "numba"
+    peaks = (_compiled_peaks if compiled else _peaks)(system, natural_freq_hz, damping_ratio, omega_grid, sq_grid,
+                                                      parallel)
     result = {}
-    for which, (peak, peak_hz, flag) in enumerate(_PEAKS):
-        result[peak], omega_peak, result[flag] = _refine_peaks(system, omega_grid, sq_grid[which], which, parallel,
-                                                               seeds, brackets[which])
+    for (peak, peak_hz, flag), (result[peak], omega_peak, result[flag]) in zip(_PEAKS, peaks):
         # Edge peaks at the band edges as given, not at (2 pi f) / (2 pi).
         edge_hz = np.where(omega_peak == omega_grid[0], band_hz[0], band_hz[1])
         result[peak_hz] = np.where(result[flag], edge_hz, np.clip(omega_peak / (2.0 * np.pi), *band_hz))
