@@ -105,9 +105,23 @@ def _design_seeds(natural_freq_hz, damping_ratio, omega_grid, seed_ratio, seeds)
 
 
 @numba.njit(cache=CACHE, error_model="numpy")
-def _seed_bracket(m, k, c, seed, scan_points, brackets):
-    """:func:`doe.response.metrics._seed_brackets` of one seed row: ``brackets`` (3 responses, 3) gets
-    (holds, lo, hi) per response, from one jet evaluation per point for the three."""
+def _slopes_at_points(m, k, c, points, slopes, first, stop):
+    """d|H|^2/dw of the three responses at ``points[first:stop]`` into ``slopes`` (3, points): one jet each."""
+    for p in range(first, stop):
+        jets = _chain_jets(m, k, c, points[p])
+        for which in range(3):
+            slopes[which, p] = _squared_magnitude_jets(jets, points[p], which)[1]
+
+
+@numba.njit(cache=CACHE, error_model="numpy")
+def _seed_bracket(m, k, c, seed, needed, scan_points, brackets):
+    """:func:`doe.response.metrics._seed_brackets` of one seed row, for the responses ``needed`` (3,) only:
+    ``brackets`` (3 responses, 3) gets (holds, lo, hi) per response, 0 in ``holds`` where not needed.
+
+    The slopes are evaluated as they are needed, the same values in the same order of tests: the ends of
+    the narrow bracket, then those of the wide one where the narrow one does not bracket a maximum, then
+    the scan across it where neither does; the three responses share one jet evaluation per point.
+    """
     start, wide_lo, wide_hi = seed[0], seed[3], seed[4]
     n_points = 2 + scan_points
     points = np.empty(n_points)
@@ -117,28 +131,49 @@ def _seed_bracket(m, k, c, seed, scan_points, brackets):
         points[2 + i] = wide_lo * ratio ** (i / (scan_points - 1))
     points[2], points[n_points - 1] = wide_lo, wide_hi
     slopes = np.empty((3, n_points))
-    for p in range(n_points):
-        jets = _chain_jets(m, k, c, points[p])
-        for which in range(3):
-            slopes[which, p] = _squared_magnitude_jets(jets, points[p], which)[1]
+    _slopes_at_points(m, k, c, points, slopes, 0, 2)
+    pending = False
     for which in range(3):
-        slope = slopes[which]
-        lo, hi = seed[1], seed[2]
-        holds = slope[0] > 0 and slope[1] < 0
-        if not holds and slope[2] > 0 and slope[n_points - 1] < 0:
-            lo, hi, holds = wide_lo, wide_hi, True
-        if not holds:
-            nearest, turn = _INF, -1
-            for i in range(scan_points - 1):
-                if slope[2 + i] > 0 and slope[3 + i] < 0:
-                    distance = abs(math.log(math.sqrt(points[2 + i] * points[3 + i]) / start))
-                    if distance < nearest:
-                        nearest, turn = distance, i
-            if turn >= 0:
-                lo, hi, holds = points[2 + turn], points[3 + turn], True
+        holds = needed[which] and slopes[which, 0] > 0 and slopes[which, 1] < 0
         brackets[which, 0] = 1.0 if holds else 0.0
-        brackets[which, 1] = lo
-        brackets[which, 2] = hi
+        brackets[which, 1], brackets[which, 2] = seed[1], seed[2]
+        pending |= needed[which] and not holds
+    if not pending:
+        return
+    _slopes_at_points(m, k, c, points, slopes, 2, 3)
+    _slopes_at_points(m, k, c, points, slopes, n_points - 1, n_points)
+    pending = False
+    for which in range(3):
+        if needed[which] and brackets[which, 0] == 0.0:
+            if slopes[which, 2] > 0 and slopes[which, n_points - 1] < 0:
+                brackets[which, 0], brackets[which, 1], brackets[which, 2] = 1.0, wide_lo, wide_hi
+            else:
+                pending = True
+    if not pending:
+        return
+    _slopes_at_points(m, k, c, points, slopes, 3, n_points - 1)
+    for which in range(3):
+        if not needed[which] or brackets[which, 0] == 1.0:
+            continue
+        slope = slopes[which]
+        nearest, turn = _INF, -1
+        for i in range(scan_points - 1):
+            if slope[2 + i] > 0 and slope[3 + i] < 0:
+                distance = abs(math.log(math.sqrt(points[2 + i] * points[3 + i]) / start))
+                if distance < nearest:
+                    nearest, turn = distance, i
+        if turn >= 0:
+            brackets[which, 0], brackets[which, 1], brackets[which, 2] = 1.0, points[2 + turn], points[3 + turn]
+
+
+@numba.njit(cache=CACHE, error_model="numpy")
+def _highest(sq):
+    """The highest grid sample of one response."""
+    highest = sq[0]
+    for i in range(1, sq.shape[0]):
+        if sq[i] > highest:
+            highest = sq[i]
+    return highest
 
 
 @numba.njit(cache=CACHE, error_model="numpy")
@@ -168,10 +203,7 @@ def _design_peak(m, k, c, which, design, sq, omega_grid, seeds, n_seeds, bracket
     n_grid = omega_grid.shape[0]
     last = n_grid - 1
     grid_ratio = omega_grid[1] / omega_grid[0]
-    highest = sq[0]
-    for i in range(1, n_grid):
-        if sq[i] > highest:
-            highest = sq[i]
+    highest = _highest(sq)
     threshold = keep_fraction * highest
     best_s, best_x, best_edge = -_INF, np.nan, False
     edge_s, edge_x = -_INF, np.nan
@@ -221,8 +253,7 @@ def _design_peak(m, k, c, which, design, sq, omega_grid, seeds, n_seeds, bracket
         if not found_refined or peak_s > refined_s:
             refined_s, refined_x, found_refined = peak_s, peak_x, True
     for s in range(n_seeds):
-        if brackets[s, which, 0] == 0.0 or not _unsampled(design, seeds[s, 0], sq, omega_grid, highest,
-                                                            keep_fraction):
+        if brackets[s, which, 0] == 0.0:  # no maximum in its bracket, or sampled by the grid (_peaks_of_designs)
             continue
         lo, hi = brackets[s, which, 1], brackets[s, which, 2]
         start = min(max(seeds[s, 0], lo), hi)
@@ -240,10 +271,15 @@ def _peaks_of_designs(m, k, c, natural_freq_hz, damping_ratio, omega_grid, sq_gr
     n_modes = natural_freq_hz.shape[1]
     seeds = np.empty((n_modes, 5))
     brackets = np.empty((n_modes, 3, 3))
+    needed = np.empty(3, dtype=np.bool_)
     for d in range(first, stop):
         n_seeds = _design_seeds(natural_freq_hz[d], damping_ratio[d], omega_grid, seed_ratio, seeds)
         for s in range(n_seeds):
-            _seed_bracket(m[d], k[d], c[d], seeds[s], scan_points, brackets[s])
+            # A seed runs for the responses whose grid shows no maximum within a step of its mode.
+            for which in range(3):
+                row = sq_grid[which, d]
+                needed[which] = _unsampled(d, seeds[s, 0], row, omega_grid, _highest(row), keep_fraction)
+            _seed_bracket(m[d], k[d], c[d], seeds[s], needed, scan_points, brackets[s])
         for which in range(3):
             peak_sq[which, d], peak_omega[which, d], at_edge[which, d] = _design_peak(
                 m[d], k[d], c[d], which, d, sq_grid[which, d], omega_grid, seeds, n_seeds, brackets, keep_fraction,
