@@ -43,7 +43,7 @@ from . import _recursion
 from ._kernel_cache import cache_allowed
 
 #: sha256 of doe/response/_recursion.py that the cached kernels were compiled from.
-RECURSION_SOURCE_SHA256 = "92f77ec34c5cd73ac32ad098b9a69355b04872e864cbe6bcd61ea38ee3348ce0"
+RECURSION_SOURCE_SHA256 = "808f775add0306d49e6c1324814d8f3b6f9b3c4670759a83aec7fe1f724c923b"
 CACHE = cache_allowed(_recursion.__file__, RECURSION_SOURCE_SHA256)
 
 _chain_response = numba.njit(cache=CACHE, error_model="numpy")(_recursion.chain_response)

@@ -30,8 +30,9 @@ _INF = np.inf
 
 @numba.njit(cache=CACHE, error_model="numpy")
 def _slope(m, k, c, w, which):
-    """``|H|^2`` of response ``which`` and its two omega derivatives at ``w`` rad/s, one chain."""
-    return _squared_magnitude_jets(_chain_jets(m, k, c, w), w, which)
+    """``|H|^2`` of response ``which`` and its two omega derivatives at ``w`` rad/s, one chain (the STHT product
+    only for the STHT)."""
+    return _squared_magnitude_jets(_chain_jets(m, k, c, w, which == 0), w, which)
 
 
 @numba.njit(cache=CACHE, error_model="numpy")

@@ -82,12 +82,14 @@ def seat_stages(am_re, am_im, omega, seat_mass, cushion_y_re, cushion_y_im, fram
     return surface_re, surface_im, tp_re, tp_im, frame_mu_re, frame_mu_im
 
 
-def chain_jets(mass, stiffness, damping, omega):
+def chain_jets(mass, stiffness, damping, omega, stht=True):
     """STHT and AM with their first two derivatives in ``omega`` (rad/s), same recursion.
 
     Returns ``(stht, stht', stht'', am, am', am'')``. The derivatives of
     ``r = z / d`` follow from differentiating ``z = r d`` (``z'' = 0``), which
-    costs no extra division.
+    costs no extra division. ``stht=False`` skips the STHT product (returned as
+    1, 0, 0), a fifth of the work, for callers that need the AM only; the AM
+    is the same either way.
     """
     n_masses = len(mass)
     omega_sq = omega * omega
@@ -110,9 +112,10 @@ def chain_jets(mass, stiffness, damping, omega):
         r = z * inv
         r1 = (z1 - r * d1) * inv
         r2 = -(2.0 * r1 * d1 + r * d2) * inv
-        p2 = p2 * r + 2.0 * p1 * r1 + p * r2
-        p1 = p1 * r + p * r1
-        p = p * r
+        if stht:
+            p2 = p2 * r + 2.0 * p1 * r1 + p * r2
+            p1 = p1 * r + p * r1
+            p = p * r
         am = r * mu
         am1 = r1 * mu + r * mu1
         am2 = r2 * mu + 2.0 * r1 * mu1 + r * mu2
