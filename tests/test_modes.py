@@ -163,6 +163,26 @@ def test_compiled_qr_agrees_with_lapack_on_many_designs(paper):
         assert np.max(np.abs(y[finite] - x[finite]) / np.abs(x[finite])) < 1e-11
 
 
+@pytest.mark.skipif(not numba_available(), reason="numba not installed")
+@pytest.mark.parametrize("parallel", [True, False])
+def test_compiled_chain_modes_equal_the_state_matrix_path(paper, parallel):
+    # _numba_kernels.chain_modes builds the balanced state matrix of modes.state_matrix per design and orders
+    # the eigenvalues as modes._modes_of_state does: the same numbers as those two steps with the compiled QR.
+    from doe.response import _numba_kernels
+    from doe.response.modes import _modes_of_state
+
+    rng = np.random.default_rng(24)
+    pick = rng.integers(0, 9, 5000)
+    f = np.exp(rng.uniform(np.log(0.1), np.log(10.0), (3, 5000, 4)))  # the factor bounds of doe.limits
+    m, k, c = paper.mass_kg[pick] * f[0], paper.stiffness_N_m[pick] * f[1], paper.damping_N_s_m[pick] * f[2]
+    a = state_matrix(m, k, c, velocity_scale_rad_s=np.sqrt(k.max(axis=1) / m.min(axis=1)))
+    reference = _modes_of_state(a, 4, "numba", parallel)
+    compiled = _numba_kernels.chain_modes(m, k, c, parallel)
+    assert np.isnan(reference[0]).any() and np.isfinite(reference[0]).any()  # overdamped modes among them
+    for x, y in zip(reference, compiled):
+        np.testing.assert_array_equal(y, x)
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_many_designs_in_blocks_and_threads(paper, backend):
     pick = np.arange(40000) % 9

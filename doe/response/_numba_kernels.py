@@ -427,3 +427,76 @@ def state_eigenvalues(a, parallel=True):
     real, imag = np.empty(a.shape[:2]), np.empty(a.shape[:2])
     (_eigenvalues_parallel if parallel else _eigenvalues_serial)(a, real, imag)
     return real, imag
+
+
+@numba.njit(cache=CACHE)
+def _chain_modes_at(m, k, c, d, a, wr, wi, frequency, ratio):
+    """Modes of chain ``d``: :func:`doe.response.modes.state_matrix` (balanced) built in ``a`` (2N, 2N) with the
+    same arithmetic, its eigenvalues, then :func:`doe.response.modes._modes_of_state` (stable order by frequency)."""
+    n_masses = m.shape[1]
+    k_max, m_min = k[d, 0], m[d, 0]
+    for i in range(1, n_masses):
+        k_max = max(k_max, k[d, i])
+        m_min = min(m_min, m[d, i])
+    scale = math.sqrt(k_max / m_min)
+    factor = 1.0 / scale
+    a[:, :] = 0.0
+    for i in range(n_masses):
+        v = n_masses + i
+        a[i, v] = scale
+        k_diagonal = k[d, i] + k[d, i - 1] if i > 0 else k[d, i]
+        c_diagonal = c[d, i] + c[d, i - 1] if i > 0 else c[d, i]
+        a[v, i] = -k_diagonal / m[d, i] * factor
+        a[v, v] = -c_diagonal / m[d, i] * 1.0
+        if i + 1 < n_masses:
+            a[v + 1, i] = k[d, i] / m[d, i + 1] * factor
+            a[v, i + 1] = k[d, i] / m[d, i] * factor
+            a[v + 1, v] = c[d, i] / m[d, i + 1] * 1.0
+            a[v, v + 1] = c[d, i] / m[d, i] * 1.0
+    _hessenberg(a)
+    _hqr(a, wr, wi)
+    size = wr.shape[0]
+    freq = np.empty(size)
+    for j in range(size):
+        freq[j] = wi[j] / (2.0 * np.pi) if wi[j] > 0 else np.inf
+    order = np.empty(size, dtype=np.int64)
+    for j in range(size):  # stable insertion sort by frequency (numpy's argsort, kind="stable")
+        at = j
+        while at > 0 and freq[order[at - 1]] > freq[j]:
+            order[at] = order[at - 1]
+            at -= 1
+        order[at] = j
+    for i in range(n_masses):
+        j = order[i]
+        if wi[j] > 0 and math.isfinite(freq[j]):
+            frequency[d, i] = freq[j]
+            ratio[d, i] = -wr[j] / math.hypot(wr[j], wi[j])
+        else:
+            frequency[d, i] = np.nan
+            ratio[d, i] = np.nan
+
+
+@numba.njit(parallel=True, nogil=True, cache=CACHE)
+def _chain_modes_parallel(m, k, c, frequency, ratio):
+    n = m.shape[0]
+    size = 2 * m.shape[1]
+    for block in numba.prange((n + DESIGN_BLOCK - 1) // DESIGN_BLOCK):
+        a, wr, wi = np.empty((size, size)), np.empty(size), np.empty(size)
+        for d in range(block * DESIGN_BLOCK, min(n, (block + 1) * DESIGN_BLOCK)):
+            _chain_modes_at(m, k, c, d, a, wr, wi, frequency, ratio)
+
+
+@numba.njit(nogil=True, cache=CACHE)
+def _chain_modes_serial(m, k, c, frequency, ratio):
+    size = 2 * m.shape[1]
+    a, wr, wi = np.empty((size, size)), np.empty(size), np.empty(size)
+    for d in range(m.shape[0]):
+        _chain_modes_at(m, k, c, d, a, wr, wi, frequency, ratio)
+
+
+def chain_modes(m, k, c, parallel=True):
+    """Damped natural frequencies (Hz) and damping ratios, each (n, N), of chains ``m, k, c`` (n, N): the
+    balanced state matrix, its eigenvalues and their order, per design in one pass (no (n, 2N, 2N) temporaries)."""
+    frequency, ratio = np.empty(m.shape), np.empty(m.shape)
+    (_chain_modes_parallel if parallel else _chain_modes_serial)(m, k, c, frequency, ratio)
+    return frequency, ratio

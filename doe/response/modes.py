@@ -82,6 +82,8 @@ def state_matrix(mass_kg, stiffness_N_m, damping_N_s_m, velocity_scale_rad_s=Non
 
 
 def _modes_of_block(m, k, c, backend, parallel):
+    if backend == "numba":  # the same steps compiled per design, without the (n, 2N, 2N) matrices
+        return _chain._numba().chain_modes(m, k, c, parallel)
     # Balance the state: velocities over sqrt(max k / min m), of the order of the natural frequencies.
     a = state_matrix(m, k, c, velocity_scale_rad_s=np.sqrt(k.max(axis=1) / m.min(axis=1)))
     return _modes_of_state(a, m.shape[1], backend, parallel)
@@ -98,7 +100,8 @@ def _modes_of_state(a, n_masses, backend, parallel):
     # 0 from the real Schur form of the QR iteration) carry no frequency.
     oscillatory = eigenvalues.imag > 0
     frequency = np.where(oscillatory, eigenvalues.imag / (2.0 * np.pi), np.inf)
-    ratio = np.where(oscillatory, -eigenvalues.real / np.abs(eigenvalues), np.nan)
+    # |lambda| by hypot, as the compiled chain_modes does (numpy's complex abs can differ from it by an ulp)
+    ratio = np.where(oscillatory, -eigenvalues.real / np.hypot(eigenvalues.real, eigenvalues.imag), np.nan)
     order = np.argsort(frequency, axis=1, kind="stable")[:, :n_masses]
     frequency = np.take_along_axis(frequency, order, axis=1)
     ratio = np.take_along_axis(ratio, order, axis=1)
