@@ -19,7 +19,7 @@ independent log-normal factors, sigma 0.2) are run through
 
 Prints points/s, designs/s, the speed-up and the peak resident memory; the
 last line is one JSON object ``{"frf_points_per_s", "naive_points_per_s",
-"speedup", "metrics_designs_per_s", "frf_one_thread_points_per_s", "c_points_per_s",
+"speedup", "metrics_designs_per_s", "metrics_cpu_s", "frf_one_thread_points_per_s", "c_points_per_s",
 "ratio_to_c_all_cores", "ratio_to_c_one_thread", "peak_rss_mib"}``. Timings are wall-clock
 on a shared machine: each timed stage runs ``--repeat`` times and the best is
 reported.
@@ -134,7 +134,8 @@ def naive_throughput(m, k, c) -> float:
     return n * FREQ_HZ.size / (time.perf_counter() - start)
 
 
-def metrics_throughput(n: int, rng: np.random.Generator, repeat: int) -> float:
+def metrics_throughput(n: int, rng: np.random.Generator, repeat: int) -> tuple[float, float]:
+    """Designs/s of :func:`compute_metrics` (best of ``repeat``) and the CPU seconds of that run, all threads."""
     seeds = rng.integers(0, 2**32, size=(n + METRICS_BLOCK - 1) // METRICS_BLOCK)
     blocks = [(int(seed), min(METRICS_BLOCK, n - i * METRICS_BLOCK)) for i, seed in enumerate(seeds)]
     designs = [random_designs(size, np.random.default_rng(seed)) for seed, size in blocks[:1]]
@@ -149,7 +150,8 @@ def metrics_throughput(n: int, rng: np.random.Generator, repeat: int) -> float:
         for seed, size in blocks:
             compute_metrics(*random_designs(size, np.random.default_rng(seed)))
 
-    return n / best_of(repeat, run).wall_s
+    best = best_of(repeat, run)
+    return n / best.wall_s, best.cpu_s
 
 
 def main() -> None:
@@ -183,13 +185,14 @@ def main() -> None:
           f"{naive_rate:,.0f} points/s; speed-up {frf_rate / naive_rate:,.0f}x")
     del m, k, c
 
-    metrics_rate = metrics_throughput(args.designs, rng, args.repeat)
-    print(f"metrics: {args.designs} designs in {args.designs / metrics_rate:.2f} s: {metrics_rate:,.0f} designs/s "
-          f"(64-point grid, 0.5-20 Hz, refined peaks, modal analysis)")
+    metrics_rate, metrics_cpu_s = metrics_throughput(args.designs, rng, args.repeat)
+    print(f"metrics: {args.designs} designs in {args.designs / metrics_rate:.2f} s ({metrics_cpu_s:.2f} s CPU over all "
+          f"threads): {metrics_rate:,.0f} designs/s (64-point grid, 0.5-20 Hz, refined peaks, modal analysis)")
     rss = peak_rss_mib()
     print(f"peak RSS {rss:.0f} MiB")
     print(json.dumps({"frf_points_per_s": round(frf_rate), "naive_points_per_s": round(naive_rate),
                       "speedup": round(frf_rate / naive_rate, 1), "metrics_designs_per_s": round(metrics_rate),
+                      "metrics_cpu_s": round(metrics_cpu_s, 2),
                       "frf_one_thread_points_per_s": round(rates["kernel", "one"]),
                       "c_points_per_s": round(rates.get(("c", "all"), float("nan"))) if ratios else None,
                       "ratio_to_c_all_cores": round(ratios["all"], 3) if ratios else None,
