@@ -299,7 +299,8 @@ def test_the_kernels_are_leaves_and_the_solvers_import_no_circle():
     imports = {path.stem: _package_imports(path) for path in folder.glob("*.py")}
     assert imports["_recursion"] == set()
     assert imports["_numba_kernels"] == {"_recursion", "_kernel_cache"}
-    assert imports["_numba_peaks"] == {"_numba_kernels"}
+    assert imports["_numba_peaks"] == {"_numba_kernels", "_hermite"}
+    assert imports["_hermite"] == set()
     assert imports["_kernel_cache"] == set()
     assert "_chain" not in imports["_numba_lumped"]
 

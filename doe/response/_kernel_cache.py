@@ -27,7 +27,7 @@ from pathlib import Path
 
 #: Every file whose content the compiled kernels depend on (in this folder).
 KERNEL_FILES = ("_recursion.py", "_lumped.py", "_numba_kernels.py", "_numba_lumped.py", "_numba_peaks.py",
-                "_kernel_cache.py")
+                "_hermite.py", "_kernel_cache.py")
 STAMP_NAME = "kernels.stamp"
 
 

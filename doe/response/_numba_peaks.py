@@ -1,6 +1,7 @@
 """The peak search of :mod:`doe.response.metrics` for chains, compiled: one pass per design.
 
-A leaf like :mod:`doe.response._numba_kernels`, whose compiled jets it calls (nothing above them).
+A leaf like :mod:`doe.response._numba_kernels`, whose compiled jets it calls, and :mod:`doe.response._hermite`
+(nothing above them).
 
 :func:`doe.response.metrics._metrics_of_chunk` with numpy arrays makes a dozen passes over
 temporaries of all the candidates of a block, and runs its Newton iteration as one numpy pass per
@@ -23,7 +24,10 @@ import math
 import numba
 import numpy as np
 
+from ._hermite import edge_step_slope
 from ._numba_kernels import CACHE, _chain_jets, _squared_magnitude_jets
+
+_edge_step_slope = numba.njit(cache=CACHE, error_model="numpy")(edge_step_slope)
 
 _INF = np.inf
 
@@ -66,12 +70,7 @@ def _newton(m, k, c, which, x, lo, hi, best_x, best_s, rel_tol, max_iter):
 @numba.njit(cache=CACHE, error_model="numpy")
 def _hidden_edge_maximum(x_far, x_next, s_next, g_next, x_edge, s_edge, g_edge):
     """:func:`doe.response.metrics._hidden_edge_maxima` of one edge: (found, start, lo, hi)."""
-    span = x_edge - x_next
-    slope_next, slope_edge, rise = g_next * span, g_edge * span, s_edge - s_next
-    a = slope_next
-    b = 6.0 * rise - 4.0 * slope_next - 2.0 * slope_edge
-    q = 3.0 * (slope_next + slope_edge - 2.0 * rise)
-    discriminant = b * b - 4.0 * a * q
+    span, a, b, q, discriminant = _edge_step_slope(x_next, s_next, g_next, x_edge, s_edge, g_edge)
     root = math.sqrt(max(discriminant, 0.0))
     t_max, t_min = (-b - root) / (2.0 * q), (-b + root) / (2.0 * q)
     dip = a > 0 and q > 0 and discriminant > 0 and t_max > 0 and t_min < 1

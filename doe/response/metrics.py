@@ -76,6 +76,7 @@ from ..model.body import BodyModel
 from ..model.lumped import LumpedModel
 from ..errors import DoeInputError
 from ..limits import GRID_POINTS_MAX, format_bytes
+from ._hermite import edge_step_slope
 from .frf import check_band, check_chain
 from .modes import modal_analysis
 
@@ -170,14 +171,9 @@ def _hidden_edge_maxima(x_far, x_next, s_next, g_next, x_edge, s_edge, g_edge):
     in between (a shallow maximum and minimum within the last grid step).
     Returns ``(found, start, lo, hi)``.
     """
-    span = x_edge - x_next
     # Along t = (w - w_next) / span, 0 at the neighbour and 1 at the edge:
     # dp/dt = a + b t + q t^2 for the Hermite cubic p(t).
-    slope_next, slope_edge, rise = g_next * span, g_edge * span, s_edge - s_next
-    a = slope_next
-    b = 6.0 * rise - 4.0 * slope_next - 2.0 * slope_edge
-    q = 3.0 * (slope_next + slope_edge - 2.0 * rise)
-    discriminant = b * b - 4.0 * a * q
+    span, a, b, q, discriminant = edge_step_slope(x_next, s_next, g_next, x_edge, s_edge, g_edge)
     with np.errstate(divide="ignore", invalid="ignore"):
         root = np.sqrt(np.maximum(discriminant, 0.0))
         t_max, t_min = (-b - root) / (2.0 * q), (-b + root) / (2.0 * q)
