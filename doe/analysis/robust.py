@@ -122,10 +122,17 @@ def response_table(summary: pd.DataFrame, control: Sequence[str], statistic: str
 
 
 def main_effects_figure(summary: pd.DataFrame, control: Sequence[str], response: str, kind: str):
-    """Main-effects plots of the means and of the S/N ratios (one panel per control factor, two rows)."""
-    from matplotlib.figure import Figure
+    """Main-effects plots of the means and of the S/N ratios (one panel per control factor, two rows), in the
+    workbench's figure theme (:func:`doe.reporting.plots._common.figure_theme`)."""
+    from ..reporting.plots._common import themed
 
-    figure = Figure(figsize=(max(4.0, 2.6 * len(control)), 5.2), layout="constrained")
+    return themed(_main_effects_figure)(summary, control, response, kind)
+
+
+def _main_effects_figure(summary: pd.DataFrame, control: Sequence[str], response: str, kind: str):
+    from ..reporting.plots._common import new_figure
+
+    figure = new_figure(max(4.0, 2.6 * len(control)), 5.2, layout="constrained")
     axes = figure.subplots(2, len(control), squeeze=False, sharey="row")
     for row, (statistic, label) in enumerate(((f"{response}_mean", f"mean of {response}"),
                                               (f"{response}_sn", f"S/N ({kind} the better)" if kind != "nominal"

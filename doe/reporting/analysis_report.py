@@ -50,6 +50,9 @@ def analysis_report(analysis: Analysis, title: str | None = None, manifest: dict
     fit = analysis.fit
     report = Report(title or f"Analysis of {fit.response}", manifest, presets)
     report.add_text("Model", model_text(analysis))
+    if figures:
+        for figure, caption, name in design_figures(analysis):
+            report.add_figure(figure, caption, name=name)
     for heading, text in printouts:
         report.add_text(heading, text, mono=True)
     tables = analysis.tables()
@@ -155,6 +158,24 @@ def analysis_figures(analysis: Analysis) -> list[tuple[Figure, str]]:
                         "Contour plot over the two factors with the largest contributions; others held at "
                         "their centre (categorical factors at their first level)"))
         figures.append((plots.surface_plot(fit, x.name, y.name), "Surface plot of the same"))
+    return figures
+
+
+def design_figures(analysis: Analysis) -> list[tuple[Figure, str, str]]:
+    """The design the model was fitted on, beside the model text: a pair plot of the runs (up to
+    :data:`MAX_INTERACTION_FACTORS` factors) and the correlations of the factor columns; continuous design
+    factors only (not categorical factors, not covariates), and only when there are two or more."""
+    fit = analysis.fit
+    names = [f.name for f in fit.factors if not f.categorical and f.name not in fit.covariates]
+    if len(names) < 2:
+        return []
+    figures = []
+    if len(names) <= MAX_INTERACTION_FACTORS:
+        figures.append((plots.design_pair_plot(fit.data, names), "Design: the runs in each pair of factors "
+                        "(natural units; a histogram of each factor's settings on the diagonal)",
+                        "figure-design-pairs"))
+    figures.append((plots.design_correlation_map(fit.data, names), "Design: correlations r between the factor "
+                    "columns (0 off the diagonal: orthogonal columns)", "figure-design-correlations"))
     return figures
 
 

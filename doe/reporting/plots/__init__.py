@@ -8,9 +8,16 @@ surfaces: :func:`contour_plot`, :func:`surface_plot`, :func:`parity_plot`. Frequ
 :func:`sensitivity_figure` (Sobol / Morris indices), :func:`sobol_convergence_figure`, :func:`population_histograms`. Exposure:
 :func:`exposure_figure` (weighted acceleration and running r.m.s. of a record),
 :func:`seat_transmissibility_figure`. The model against people: :func:`validation_figure`, :func:`calibration_figure`.
+Designs: :func:`design_pair_plot`, :func:`design_correlation_map`.
+
+Every figure is drawn under one theme, :func:`figure_theme` (seaborn's whitegrid style, paper context and deep
+palette, applied with ``matplotlib.rc_context`` so that ``import doe`` changes no global matplotlib state);
+seaborn draws the statistical figures (histograms, pair plot, heat maps), matplotlib the rest.
 """
 
+from ._common import figure_theme
 from .curves import QUANTITIES, response_curves
+from .design import design_correlation_map, design_pair_plot
 from .exposure import exposure_figure, seat_transmissibility_figure
 from .effects import half_normal_effects_plot, normal_effects_plot, pareto_chart
 from .factorial import interaction_plot_matrix, main_effects_plot
@@ -21,7 +28,7 @@ from .surface import contour_plot, parity_plot, response_grid, surface_plot
 from .validation import calibration_figure, validation_figure
 
 __all__ = [
-    "QUANTITIES", "contour_plot", "exposure_figure", "half_normal_effects_plot", "interaction_plot_matrix", "main_effects_plot",
+    "QUANTITIES", "contour_plot", "design_correlation_map", "design_pair_plot", "figure_theme", "exposure_figure", "half_normal_effects_plot", "interaction_plot_matrix", "main_effects_plot",
     "normal_effects_plot", "parity_plot", "pareto_chart", "population_histograms", "residual_plots", "response_curves",
     "response_grid", "seat_transmissibility_figure", "sensitivity_figure", "sobol_convergence_figure", "surface_plot",
     "calibration_figure", "validation_figure",

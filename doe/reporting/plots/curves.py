@@ -17,7 +17,7 @@ from matplotlib.lines import Line2D
 
 from ...analysis.factors import require_columns
 from ...errors import DoeInputError
-from ._common import new_figure
+from ._common import PALETTE, new_figure, themed
 
 #: Quantity -> (magnitude column, phase column, magnitude axis label).
 QUANTITIES = {
@@ -31,6 +31,7 @@ QUANTITIES = {
 LEVEL_STYLES = ("--", "-", ":", "-.")
 
 
+@themed
 def response_curves(table: pd.DataFrame, group: str = "subject", quantities: Sequence[str] = ("stht", "am", "dpmi"),
                     phase: bool = True, title: str | None = None, log_frequency: bool = False,
                     color_by: str | None = None, style_by: str | None = None) -> Figure:
@@ -75,7 +76,7 @@ def response_curves(table: pd.DataFrame, group: str = "subject", quantities: Seq
     ncols = 2 if phase else 1
     figure = new_figure(5.0 * ncols + (1.8 if style_by else 0.6), 2.3 * len(quantities) + 1.0)
     axes = figure.subplots(len(quantities), ncols, sharex=True, squeeze=False)
-    colors = {value: f"C{i % 10}" for i, value in enumerate(dict.fromkeys(table[keys[0]]))}
+    colors = {value: PALETTE[i % len(PALETTE)] for i, value in enumerate(dict.fromkeys(table[keys[0]]))}
     styles = ({value: LEVEL_STYLES[i % len(LEVEL_STYLES)] for i, value in enumerate(sorted(table[style_by].unique()))}
               if style_by is not None else {})
     for row, quantity in enumerate(quantities):

@@ -12,11 +12,12 @@ from matplotlib.figure import Figure
 
 from ...analysis.effects import plotted_effects
 from ...analysis.model import FittedModel
-from ._common import factor_legend, half_normal_scores, new_figure, normal_scores, percent_axis
+from ._common import BLUE, RED, factor_legend, half_normal_scores, new_figure, normal_scores, percent_axis, themed
 
-SIGNIFICANT_COLOR, OTHER_COLOR = "tab:red", "tab:blue"
+SIGNIFICANT_COLOR, OTHER_COLOR = RED, BLUE
 
 
+@themed
 def pareto_chart(fit: FittedModel, alpha: float = 0.05) -> Figure:
     """Horizontal bars of |standardized effect| (or |effect|), largest on top, with the critical line.
 
@@ -36,9 +37,9 @@ def pareto_chart(fit: FittedModel, alpha: float = 0.05) -> Figure:
     figure = new_figure(7.0, 1.6 + 0.28 * len(table))
     ax = figure.add_subplot()
     ax.barh(table["Term"], table["size"], color=np.where(table["Significant"], SIGNIFICANT_COLOR, OTHER_COLOR))
-    ax.axvline(effects.critical, color="tab:red", linestyle="--", linewidth=1.0)
+    ax.axvline(effects.critical, color=RED, linestyle="--", linewidth=1.0)
     ax.annotate(f"{effects.critical:.4g}", (effects.critical, 0.0), xycoords=("data", "axes fraction"),
-                xytext=(3, 3), textcoords="offset points", color="tab:red", fontsize=8)
+                xytext=(3, 3), textcoords="offset points", color=RED, fontsize=8)
     ax.set_xlabel(effects.label)
     ax.set_ylabel("Term")
     kind = "Standardized Effects" if effects.standardized else "Effects"
@@ -50,11 +51,13 @@ def pareto_chart(fit: FittedModel, alpha: float = 0.05) -> Figure:
     return figure
 
 
+@themed
 def normal_effects_plot(fit: FittedModel, alpha: float = 0.05) -> Figure:
     """Normal probability plot of the effects; significant ones in red and labelled."""
     return _probability_plot(fit, alpha, half=False)
 
 
+@themed
 def half_normal_effects_plot(fit: FittedModel, alpha: float = 0.05) -> Figure:
     """Half-normal probability plot of |effects|; significant ones in red and labelled."""
     return _probability_plot(fit, alpha, half=True)

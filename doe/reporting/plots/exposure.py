@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
-from ._common import new_figure
+from ._common import BLUE, ORANGE, new_figure, themed
 
 #: Points drawn per trace at most: longer signals are drawn as their min/max envelope per bin.
 MAX_POINTS = 4000
@@ -22,6 +22,7 @@ def _envelope(time_s: np.ndarray, values: np.ndarray, points: int = MAX_POINTS):
     return time_s[starts], np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
 
 
+@themed
 def exposure_figure(fs_hz: float, weighted: Mapping[str, np.ndarray], running_rms: Mapping[str, np.ndarray],
                     a_w: Mapping[str, float], mtvv: Mapping[str, float], title: str = "") -> Figure:
     """Two panels over time: the weighted acceleration (envelope) and the 1-s running r.m.s. with a_w and MTVV.
@@ -32,7 +33,7 @@ def exposure_figure(fs_hz: float, weighted: Mapping[str, np.ndarray], running_rm
     """
     figure = new_figure(8.0, 5.5)
     top, bottom = figure.subplots(2, 1, sharex=True)
-    for (location, signal_m_s2), colour in zip(weighted.items(), ("0.35", "tab:blue", "tab:orange")):
+    for (location, signal_m_s2), colour in zip(weighted.items(), ("0.35", BLUE, ORANGE)):
         time_s = np.arange(signal_m_s2.size) / fs_hz
         t, low, high = _envelope(time_s, signal_m_s2)
         top.fill_between(t, low, high, color=colour, alpha=0.6, linewidth=0.4, label=location)
@@ -58,6 +59,7 @@ def exposure_figure(fs_hz: float, weighted: Mapping[str, np.ndarray], running_rm
     return figure
 
 
+@themed
 def seat_transmissibility_figure(freq_hz: np.ndarray, curves: Mapping[str, np.ndarray], floor_weighted_psd=None,
                                  title: str = "") -> Figure:
     """|T(f)| floor to seat surface, one line per curve label, with the Wk-weighted floor PSD shaded behind.

@@ -11,12 +11,13 @@ from matplotlib.figure import Figure
 from ...analysis.factors import require_columns
 from ...analysis.data import numeric_response
 from ...errors import DoeInputError
-from ._common import new_figure
+from ._common import BLUE, new_figure, themed
 
 #: Levels above which a numeric factor is drawn on a numeric axis rather than at equally spaced levels.
 MAX_LABELLED_LEVELS = 10
 
 
+@themed
 def main_effects_plot(frame: pd.DataFrame, response: str, factors: Sequence[str]) -> Figure:
     """Mean response at each level of each factor, with the grand mean dashed (Minitab's data means).
 
@@ -41,7 +42,7 @@ def main_effects_plot(frame: pd.DataFrame, response: str, factors: Sequence[str]
     for ax, name in zip(axes, factors):
         means = data.groupby(name, sort=True)[response].mean()
         x = _positions(ax, means.index)
-        ax.plot(x, means.to_numpy(), marker="o", color="tab:blue")
+        ax.plot(x, means.to_numpy(), marker="o", color=BLUE)
         ax.axhline(grand_mean, color="0.5", linestyle="--", linewidth=0.8)
         ax.set_xlabel(name)
     for ax in axes[len(factors):]:
@@ -53,6 +54,7 @@ def main_effects_plot(frame: pd.DataFrame, response: str, factors: Sequence[str]
     return figure
 
 
+@themed
 def interaction_plot_matrix(frame: pd.DataFrame, response: str, factors: Sequence[str],
                             max_levels: int = 6, fit=None) -> Figure:
     """Matrix of interaction plots: panel (i, j) has factor j on x and one line per level of factor i.

@@ -6,7 +6,10 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ._common import PALETTE, new_figure, themed
 
+
+@themed
 def sensitivity_figure(indices: pd.DataFrame) -> Figure:
     """Bars per factor with bootstrap intervals, one panel per metric.
 
@@ -16,7 +19,7 @@ def sensitivity_figure(indices: pd.DataFrame) -> Figure:
     sobol = {"S1", "ST"} <= set(indices.columns)
     bars = (("S1", "S1_conf"), ("ST", "ST_conf")) if sobol else (("mu_star", "mu_star_conf"), ("sigma", None))
     metrics = list(dict.fromkeys(indices["metric"]))
-    fig = Figure(figsize=(7.0, 1.2 + 0.45 * indices["factor"].nunique() * len(metrics) + 0.6 * len(metrics)))
+    fig = new_figure(7.0, 1.2 + 0.45 * indices["factor"].nunique() * len(metrics) + 0.6 * len(metrics))
     axes = fig.subplots(len(metrics), 1, squeeze=False)[:, 0]
     for ax, metric in zip(axes, metrics):
         rows = indices[indices["metric"] == metric]
@@ -37,6 +40,7 @@ def sensitivity_figure(indices: pd.DataFrame) -> Figure:
     return fig
 
 
+@themed
 def sobol_convergence_figure(convergence: pd.DataFrame) -> Figure:
     """Each Sobol index against the base sample size N (log axis), its bootstrap interval shaded.
 
@@ -44,7 +48,7 @@ def sobol_convergence_figure(convergence: pd.DataFrame) -> Figure:
     per factor; the input is :func:`doe.uncertainty.convergence.sobol_convergence`.
     """
     metrics = list(dict.fromkeys(convergence["metric"]))
-    figure = Figure(figsize=(9.0, min(2.3 * len(metrics) + 0.9, 8.0)))
+    figure = new_figure(9.0, min(2.3 * len(metrics) + 0.9, 8.0))
     axes = figure.subplots(len(metrics), 2, sharex=True, squeeze=False)
     for row, metric in enumerate(metrics):
         part = convergence[convergence["metric"] == metric]
@@ -53,8 +57,9 @@ def sobol_convergence_figure(convergence: pd.DataFrame) -> Figure:
             for i, (factor, line) in enumerate(part.groupby("factor", sort=False)):
                 n = line["n"].to_numpy(dtype=float)
                 value, half = line[index].to_numpy(dtype=float), line[f"{index}_conf"].to_numpy(dtype=float)
-                ax.plot(n, value, marker="o", markersize=3, color=f"C{i}", label=factor)
-                ax.fill_between(n, value - half, value + half, color=f"C{i}", alpha=0.15, linewidth=0)
+                colour = PALETTE[i % len(PALETTE)]
+                ax.plot(n, value, marker="o", markersize=3, color=colour, label=factor)
+                ax.fill_between(n, value - half, value + half, color=colour, alpha=0.15, linewidth=0)
             ax.set_xscale("log", base=2)
             ax.axhline(0.0, color="0.5", linewidth=0.6)
             ax.set_title(f"{metric}: {index}", fontsize=9)

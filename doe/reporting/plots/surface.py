@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 from ...analysis.equation import categorical_levels
 from ...analysis.model import FittedModel
 from ...errors import DoeInputError
-from ._common import new_figure
+from ._common import BLUE, RED, new_figure, themed
 
 
 def response_grid(fit: FittedModel, x: str, y: str, hold: Mapping[str, object] | None = None,
@@ -58,6 +58,7 @@ def response_grid(fit: FittedModel, x: str, y: str, hold: Mapping[str, object] |
     return X, Y, fit.to_response_scale(fit.predict(settings)).reshape(X.shape), held
 
 
+@themed
 def contour_plot(fit: FittedModel, x: str, y: str, hold: Mapping[str, object] | None = None,
                  n_grid: int = 50, levels: int = 10, marks=()) -> Figure:
     """Filled contours of the fitted response over factors ``x`` and ``y``, with the design points.
@@ -81,7 +82,7 @@ def contour_plot(fit: FittedModel, x: str, y: str, hold: Mapping[str, object] | 
     ax.scatter(fit.data[fx.name], fit.data[fy.name], s=10, color="white", edgecolor="k", linewidth=0.5,
                label="runs", zorder=3)
     for mark_x, mark_y, label in marks:
-        ax.scatter([mark_x], [mark_y], marker="*", s=160, color="tab:red", edgecolor="k", linewidth=0.6, zorder=4,
+        ax.scatter([mark_x], [mark_y], marker="*", s=160, color=RED, edgecolor="k", linewidth=0.6, zorder=4,
                    label=label)
     if marks:
         ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
@@ -94,6 +95,7 @@ def contour_plot(fit: FittedModel, x: str, y: str, hold: Mapping[str, object] | 
     return figure
 
 
+@themed
 def surface_plot(fit: FittedModel, x: str, y: str, hold: Mapping[str, object] | None = None,
                  n_grid: int = 30) -> Figure:
     """3-D surface of the fitted response over factors ``x`` and ``y``.
@@ -122,6 +124,7 @@ def _held_text(held: dict) -> str:
                                          f"{name} = {value}" for name, value in held.items())
 
 
+@themed
 def parity_plot(fit: FittedModel, confirmations: pd.DataFrame | None = None) -> Figure:
     """Fitted (predicted) against simulated response of every run, with the 1:1 line.
 
@@ -142,10 +145,10 @@ def parity_plot(fit: FittedModel, confirmations: pd.DataFrame | None = None) -> 
     fitted = fit.to_response_scale(np.asarray(fit.results.fittedvalues, dtype=float))
     figure = new_figure(5.2, 5.0)
     ax = figure.add_subplot()
-    ax.scatter(observed, fitted, s=16, color="tab:blue", label="design runs", zorder=3)
+    ax.scatter(observed, fitted, s=16, color=BLUE, label="design runs", zorder=3)
     values = [observed, fitted]
     if confirmations is not None and len(confirmations):
-        ax.scatter(confirmations["simulated"], confirmations["predicted"], marker="*", s=110, color="tab:red",
+        ax.scatter(confirmations["simulated"], confirmations["predicted"], marker="*", s=110, color=RED,
                    edgecolor="k", linewidth=0.5, label="confirmation runs", zorder=4)
         values += [confirmations["simulated"].to_numpy(dtype=float), confirmations["predicted"].to_numpy(dtype=float)]
     low, high = float(np.min(np.concatenate(values))), float(np.max(np.concatenate(values)))

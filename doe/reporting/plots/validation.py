@@ -7,9 +7,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ...analysis.factors import require_columns
-from ._common import new_figure
+from ._common import ORANGE, PALETTE, new_figure, themed
 
 
+@themed
 def validation_figure(panels: dict, target_curves: pd.DataFrame, target_label: str, band_hz,
                       title: str | None = None) -> Figure:
     """Every body's |STHT| and |AM| / static mass over the target mean, its bounds and the measured AM band.
@@ -43,7 +44,7 @@ def validation_figure(panels: dict, target_curves: pd.DataFrame, target_label: s
                         label=f"{target_label} mean")
             ax.set_xscale("log")
             ax.grid(True, linewidth=0.3, which="both")
-        axes[row, 1].axvspan(*band_hz, color="tab:orange", alpha=0.2,
+        axes[row, 1].axvspan(*band_hz, color=ORANGE, alpha=0.2,
                              label=f"measured AM peak {band_hz[0]:g}-{band_hz[1]:g} Hz")
         axes[row, 0].set_ylabel(f"{label}\n|STHT| (-)", fontsize=8)
         axes[row, 1].set_ylabel("|AM| / static mass (-)", fontsize=8)
@@ -60,6 +61,7 @@ def validation_figure(panels: dict, target_curves: pd.DataFrame, target_label: s
     return figure
 
 
+@themed
 def calibration_figure(residuals: pd.DataFrame, title: str | None = None) -> Figure:
     """Residuals against frequency before (dashed) and after (solid) a fit, one axes per quantity and part.
 
@@ -70,7 +72,7 @@ def calibration_figure(residuals: pd.DataFrame, title: str | None = None) -> Fig
     keys = list(dict.fromkeys(zip(residuals.quantity, residuals.part)))
     figure = new_figure(8.0, 2.6 * len(keys) + 0.6)
     axes = figure.subplots(len(keys), 1, squeeze=False, sharex=True)[:, 0]
-    colours = {s: f"C{i % 10}" for i, s in enumerate(dict.fromkeys(residuals.subject))}
+    colours = {s: PALETTE[i % len(PALETTE)] for i, s in enumerate(dict.fromkeys(residuals.subject))}
     for ax, (quantity, part) in zip(axes, keys):
         block = residuals[(residuals.quantity == quantity) & (residuals.part == part)]
         for subject, curve in block.groupby("subject", sort=False):
