@@ -140,12 +140,12 @@ def test_write_analysis_report(tmp_path):
     assert text.startswith("Regression equation in uncoded units (peak)")
     assert "A = mass (coded -1 at -1, +1 at 1)" in text and "peak = " in text
     figures = [heading for kind, heading in analysis_report(analysis).outline if kind == "figure"]
-    # The design beside the model text (pair plot, correlations of the factor columns), then the effects.
-    assert [heading.split(":")[0] for heading in figures[:2]] == ["Design", "Design"]
-    assert {"figure-design-pairs", "figure-design-correlations"} <= set(paths)
-    assert figures[2:5] == ["Pareto chart of the effects", "Normal plot of the effects",
-                            "Half-normal plot of the effects"]
-    assert "Residual plots" in figures and figures[-1] == "Surface plot of the same"
+    assert figures[:3] == ["Pareto chart of the effects", "Normal plot of the effects",
+                           "Half-normal plot of the effects"]
+    assert "Residual plots" in figures and figures[-3] == "Surface plot of the same"
+    # Last, the design (pair plot, correlations of the factor columns): the other figures keep their numbers.
+    assert [heading.split(":")[0] for heading in figures[-2:]] == ["Design", "Design"]
+    assert {"figure-design-pairs", "figure-design-correlations", "figure-01-pareto-chart-of-the-effects"} <= set(paths)
     assert pdf_pages(paths["report"]) == analysis_report(analysis, manifest={"command": "test"}).page_count
 
 

@@ -50,9 +50,6 @@ def analysis_report(analysis: Analysis, title: str | None = None, manifest: dict
     fit = analysis.fit
     report = Report(title or f"Analysis of {fit.response}", manifest, presets)
     report.add_text("Model", model_text(analysis))
-    if figures:
-        for figure, caption, name in design_figures(analysis):
-            report.add_figure(figure, caption, name=name)
     for heading, text in printouts:
         report.add_text(heading, text, mono=True)
     tables = analysis.tables()
@@ -64,6 +61,8 @@ def analysis_report(analysis: Analysis, title: str | None = None, manifest: dict
     if figures:
         for figure, caption in analysis_figures(analysis):
             report.add_figure(figure, caption)
+        for figure, caption, name in design_figures(analysis):  # last: the other figures keep their numbers
+            report.add_figure(figure, caption, name=name)
     return report
 
 
@@ -162,7 +161,7 @@ def analysis_figures(analysis: Analysis) -> list[tuple[Figure, str]]:
 
 
 def design_figures(analysis: Analysis) -> list[tuple[Figure, str, str]]:
-    """The design the model was fitted on, beside the model text: a pair plot of the runs (up to
+    """The design the model was fitted on, after the analysis figures: a pair plot of the runs (up to
     :data:`MAX_INTERACTION_FACTORS` factors) and the correlations of the factor columns; continuous design
     factors only (not categorical factors, not covariates), and only when there are two or more."""
     fit = analysis.fit

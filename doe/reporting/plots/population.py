@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ...uncertainty.population import AM_PEAK_FREQUENCY_COLUMN, numeric_columns
 from ._common import BLUE, ORANGE, new_figure, themed
@@ -26,7 +27,8 @@ def population_histograms(metrics: pd.DataFrame, columns: Sequence[str] | None =
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
     for ax, column in zip(axes, columns):
         values = metrics[column].to_numpy(dtype=float)
-        sns.histplot(x=values[np.isfinite(values)], bins=bins, ax=ax, color=BLUE, alpha=0.8, linewidth=0.3)
+        sns.histplot(x=values[np.isfinite(values)], bins=bins, ax=ax, color=BLUE, alpha=0.8, linewidth=0)
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True, steps=[1, 2, 5, 10]))
         if band_hz is not None and column == band_column:
             ax.axvspan(*band_hz, color=ORANGE, alpha=0.25, label=f"band {band_hz[0]:g}-{band_hz[1]:g} Hz")
             ax.legend(fontsize=7)

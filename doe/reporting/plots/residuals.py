@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import seaborn as sns
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ...analysis.model import FittedModel
 from ._common import BLUE, RED, new_figure, normal_scores, percent_axis, themed
@@ -46,6 +47,7 @@ def residual_plots(fit: FittedModel) -> Figure:
     sns.histplot(x=residuals, bins=residual_bins(len(residuals)), ax=histogram, color=BLUE, alpha=0.85)
     histogram.set_xlabel("Residual")
     histogram.set_ylabel("Frequency")
+    histogram.yaxis.set_major_locator(MaxNLocator(integer=True, steps=[1, 2, 5, 10]))  # counts: no 2.5 runs
     histogram.set_title("Histogram", fontsize=9)
     order = np.arange(1, len(residuals) + 1)
     versus_order.plot(order, residuals, marker="o", markersize=3, color=BLUE, linewidth=0.8)
