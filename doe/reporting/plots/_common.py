@@ -15,7 +15,10 @@ from scipy import stats
 from scipy.stats import mstats
 
 #: seaborn's style, context and palette of every figure of the workbench (see :func:`figure_theme`).
-THEME_STYLE, THEME_CONTEXT, THEME_PALETTE = "whitegrid", "paper", "deep"
+THEME_STYLE, THEME_CONTEXT, THEME_PALETTE = "whitegrid", "notebook", "deep"
+#: seaborn's notebook context scaled so that tick labels and legends are 10 pt, matplotlib's default, for
+#: which the reports are laid out: a figure shrunk to fit A4 (to 70 %) keeps them at 7 pt (layout.MIN_PT).
+THEME_FONT_SCALE = 10.0 / 11.0
 #: The palette's colours, for artists that name a colour (``"C0"`` would be read at draw time, outside the theme).
 PALETTE = tuple(sns.color_palette(THEME_PALETTE).as_hex())
 BLUE, ORANGE, GREEN, RED = PALETTE[:4]
@@ -31,12 +34,14 @@ HALF_PERCENT_TICKS = (0, 20, 40, 60, 70, 80, 85, 90, 95, 98)
 
 
 def figure_theme() -> dict:
-    """The rc settings of every figure: seaborn's ``whitegrid`` style, ``paper`` context and ``deep`` palette.
+    """The rc settings of every figure: seaborn's ``whitegrid`` style, ``notebook`` context (fonts scaled by
+    :data:`THEME_FONT_SCALE`) and ``deep`` palette, in :data:`THEME_FONT`.
 
-    What ``seaborn.set_theme(style="whitegrid", context="paper", palette="deep")`` would set globally, as a
-    dict for :func:`matplotlib.rc_context`, so that ``import doe`` leaves the user's matplotlib state alone.
+    What ``seaborn.set_theme(style="whitegrid", context="notebook", palette="deep", font_scale=10 / 11)`` would
+    set globally, as a dict for :func:`matplotlib.rc_context`, so that ``import doe`` leaves the user's
+    matplotlib state alone.
     """
-    return {**sns.axes_style(THEME_STYLE), **sns.plotting_context(THEME_CONTEXT),
+    return {**sns.axes_style(THEME_STYLE), **sns.plotting_context(THEME_CONTEXT, font_scale=THEME_FONT_SCALE),
             "axes.prop_cycle": cycler(color=list(PALETTE)), "patch.facecolor": PALETTE[0],
             "font.family": [THEME_FONT], "font.sans-serif": [THEME_FONT]}
 
