@@ -142,7 +142,10 @@ def test_write_analysis_report(tmp_path):
     figures = [heading for kind, heading in analysis_report(analysis).outline if kind == "figure"]
     assert figures[:3] == ["Pareto chart of the effects", "Normal plot of the effects",
                            "Half-normal plot of the effects"]
-    assert "Residual plots" in figures and figures[-1] == "Surface plot of the same"
+    assert "Residual plots" in figures and figures[-3] == "Surface plot of the same"
+    # Last, the design (pair plot, correlations of the factor columns): the other figures keep their numbers.
+    assert [heading.split(":")[0] for heading in figures[-2:]] == ["Design", "Design"]
+    assert {"figure-design-pairs", "figure-design-correlations", "figure-01-pareto-chart-of-the-effects"} <= set(paths)
     assert pdf_pages(paths["report"]) == analysis_report(analysis, manifest={"command": "test"}).page_count
 
 
