@@ -27,6 +27,7 @@ import pandas as pd
 from doe.experiment.apply import apply_seat_factors
 from doe.experiment.designs import make_design
 from doe.experiment.occupants import Occupants, OccupantStage, draw_occupants
+from doe.reporting.plots._common import themed
 from doe.reporting.report import Report
 from doe.response.spectra import named_spectrum
 from doe.studies.seat_cushion import model_options
@@ -80,6 +81,7 @@ def compare_seats(runs: pd.DataFrame, table: pd.DataFrame, people: pd.DataFrame)
     return pd.DataFrame(rows)
 
 
+@themed
 def seat_by_mass_figure(table: pd.DataFrame, comparison: pd.DataFrame):
     from matplotlib.figure import Figure
 
@@ -95,6 +97,7 @@ def seat_by_mass_figure(table: pd.DataFrame, comparison: pd.DataFrame):
     return figure
 
 
+@themed
 def seat_p95_map_figure(runs: pd.DataFrame, comparison: pd.DataFrame):
     """SEAT p95 over the occupants at every cushion of the grid (stiffness x damping), both seats marked."""
     from matplotlib.figure import Figure
