@@ -40,6 +40,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_exposure.py
 	$(BIN)/python benchmarks/bench_general.py
 	$(BIN)/python benchmarks/bench_designs.py
+	$(BIN)/python benchmarks/bench_robust.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

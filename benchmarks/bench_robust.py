@@ -28,6 +28,7 @@ import pandas as pd
 
 from doe.experiment.occupants import OccupantStage, draw_occupants
 from doe.experiment.run import run_design
+from doe.experiment.setup import make_setup
 from doe.io import OutputFolder
 from doe.response.spectra import named_spectrum
 from _timing import best_of, peak_rss_mib  # benchmarks/_timing.py
@@ -68,10 +69,7 @@ def main() -> None:
         designs = max(1, args.table_rows // args.occupants)
         wide = pd.concat([seats] * (designs // len(seats) + 1), ignore_index=True).iloc[:designs]
         wide["RunOrder"] = np.arange(1, designs + 1)
-        stage = OccupantStage.prepare(occupants, wide, _seats(wide), named_spectrum("EM6"),
-                                      subjects="paper", axes="published", units="paper", subject=None,
-                                      age_group=None, weight_class=None, mass_rule="geometric", model="paper",
-                                      preset=None)
+        stage = OccupantStage.prepare(occupants, wide, _seats(wide), named_spectrum("EM6"), make_setup())
         _, table = stage.evaluate(wide, named_spectrum("EM6"), 0.5, 20.0)
 
         def write_table():

@@ -226,3 +226,18 @@ def test_robust_seat_study_equals_doe_run_with_those_occupants(tmp_path, capsys,
     command = pd.read_csv(tmp_path / "run" / "runs.csv")
     for column in (c for c in runs.columns if c.startswith("seat_value_")):
         assert command[column].to_numpy() == pytest.approx(runs[column].to_numpy(), rel=1e-12), column
+
+
+def test_the_robust_seat_benchmark_runs(tmp_path):
+    """benchmarks/bench_robust.py --quick (a smoke test, no timing asserted): it calls the occupant stage as the
+    run does, so a change of that interface breaks it here and not only in `make bench`."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_robust.py"
+    result = subprocess.run([sys.executable, str(script), "--quick"], capture_output=True, text=True, timeout=300,
+                            cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout.strip().splitlines()[-1])
+    assert figures["evaluations"] == 5 * 200 and figures["table_rows"] == 10_000 // 200 * 200
