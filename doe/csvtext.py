@@ -62,8 +62,9 @@ def _formula_like(value) -> bool:
 
 
 def _escaped(value) -> bool:
-    """A text the guard wrote: ``'`` before a formula-like text (or before such an escaped text)."""
-    return isinstance(value, str) and value[:1] == "'" and (_formula_like(value[1:]) or _escaped(value[1:]))
+    """A text the guard wrote: one or more ``'`` before a formula-like text (no recursion: a cell of many
+    ``'`` cannot exhaust the stack)."""
+    return isinstance(value, str) and value[:1] == "'" and _formula_like(value.lstrip("'"))
 
 
 def restore_formulas(frame: pd.DataFrame) -> pd.DataFrame:

@@ -497,6 +497,8 @@ def test_a_table_doe_wrote_reads_back_to_the_values_it_held(tmp_path):
 
     levels = ["=1+2", "+SUM(A1)", "'=quoted", "''@twice", "plain", "'plain", "-1"]
     frame = pd.DataFrame({"level": levels, "x": np.arange(7.0)})
+    many = "'" * 5000 + "=x"  # many apostrophes: no recursion through them
+    assert doe.io.neutralize_formulas(pd.DataFrame({"c": [many]}))["c"][0] == "'" + many
     path = doe.io.write_csv(tmp_path / "t.csv", frame)
     written = pd.read_csv(path, dtype={"level": str}, keep_default_na=False)["level"].tolist()
     assert written == ["'=1+2", "'+SUM(A1)", "''=quoted", "'" + "''@twice", "plain", "'plain", "-1"]

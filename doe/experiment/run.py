@@ -52,7 +52,7 @@ from .apply import apply_seat_factors
 from .factors import SEAT_FACTORS
 from .setup import SETUP_FIELDS, Setup, as_setup
 from .specstore import find_spec
-from .occupants import PAIR_PREFIX, OccupantStage
+from .occupants import PAIR_PREFIX, OccupantStage, occupant_seat_metrics
 from ..model.body import BodyModel
 from ..io import OutputFolder, check_output_folder, check_parquet, file_sha256, prefer_parquet
 from ..limits import CHUNK_SIZE, WORKERS
@@ -157,8 +157,6 @@ def _chunk_metrics(bodies, options: dict, seat=None, spectrum=None, occupant_bod
         values.update(seat_metrics(bodies, seat, spectrum, options["fmin_hz"], options["fmax_hz"],
                                    options["backend"]))
     if occupant_bodies is not None:
-        from .occupants import PAIR_PREFIX, occupant_seat_metrics
-
         pairs = occupant_seat_metrics(occupant_bodies, seat, spectrum, options["fmin_hz"], options["fmax_hz"],
                                       options["backend"])
         values.update({PAIR_PREFIX + name: array for name, array in pairs.items()})
